@@ -1,0 +1,96 @@
+"""Validated configuration objects: the defaults are the reference model of SPEC.md."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from swarmrules.errors import InputError
+
+__all__ = ["SimConfig", "SearchConfig", "config_dict"]
+
+
+def _check(name: str, value: float, lo: float, hi: float, *, open_lo: bool = False) -> None:
+    bad = not math.isfinite(value) or value > hi or (value <= lo if open_lo else value < lo)
+    if bad:
+        bracket = "(" if open_lo else "["
+        raise InputError(f"{name} must be in {bracket}{lo}, {hi}], got {value}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimConfig:
+    """The simulated world (SPEC §2). Lengths in metres, times in seconds."""
+
+    arena: tuple[float, float] = (8.0, 8.0)
+    agents: int = 20
+    radius: float = 0.25
+    sensing: float = 0.5  # body edge to body edge; centre distance is sensing + 2 radius
+    speed: float = 1.0
+    tick: float = 1.0
+    ticks: int = 100
+    perception_range: float = math.inf  # centre distance seen by A, D, C
+    relax_passes: int = 50
+    overlap_tolerance: float = 0.01  # relaxation stops once every overlap is below this
+
+    def __post_init__(self) -> None:
+        w, h = self.arena
+        _check("arena width", w, 0.0, 1e4, open_lo=True)
+        _check("arena height", h, 0.0, 1e4, open_lo=True)
+        _check("agents", self.agents, 1, 10_000)
+        _check("radius", self.radius, 0.0, min(w, h) / 2, open_lo=True)
+        _check("sensing", self.sensing, 0.0, 1e4)
+        _check("speed", self.speed, 0.0, 1e3)
+        _check("tick", self.tick, 0.0, 1e4, open_lo=True)
+        _check("ticks", self.ticks, 1, 1_000_000)
+        _check("relax_passes", self.relax_passes, 0, 10_000)
+        if not self.perception_range > 0:
+            raise InputError(f"perception_range must be > 0, got {self.perception_range}")
+        area_needed = self.agents * (2 * self.radius) ** 2
+        if area_needed > 0.7 * w * h:
+            raise InputError(
+                f"{self.agents} agents of radius {self.radius} m do not fit in a {w} x {h} m arena"
+            )
+
+    @property
+    def sensing_distance(self) -> float:
+        """Centre-to-centre distance within which another agent is sensed."""
+        return self.sensing + 2 * self.radius
+
+
+@dataclass(frozen=True, kw_only=True)
+class SearchConfig:
+    """The search (SPEC §5): GA defaults are the paper's Table 1."""
+
+    leaves: int = 3
+    population: int = 50
+    generations: int = 30
+    elitism: int = 3
+    tournament: int = 3
+    crossover: float = 0.5
+    mutation: float = 0.3
+    method: str = "ga"  # or "exhaustive"
+    protocol: str = "observed"  # or "paper"
+    replicates: int = 1
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        _check("leaves", self.leaves, 1, 12)
+        _check("population", self.population, 2, 100_000)
+        _check("generations", self.generations, 1, 100_000)
+        _check("elitism", self.elitism, 0, self.population - 1)
+        _check("tournament", self.tournament, 1, self.population)
+        _check("crossover", self.crossover, 0.0, 1.0)
+        _check("mutation", self.mutation, 0.0, 1.0)
+        _check("replicates", self.replicates, 1, 1000)
+        _check("seed", self.seed, 0, 2**63 - 1)
+        if self.method not in ("ga", "exhaustive"):
+            raise InputError(f"search must be 'ga' or 'exhaustive', got {self.method!r}")
+        if self.protocol not in ("observed", "paper"):
+            raise InputError(f"protocol must be 'observed' or 'paper', got {self.protocol!r}")
+
+
+def config_dict(cfg: SimConfig | SearchConfig) -> dict:
+    """A JSON-ready dict of a config (infinity becomes None)."""
+    out = dataclasses.asdict(cfg)
+    return {k: (None if isinstance(v, float) and math.isinf(v) else v) for k, v in out.items()}
