@@ -1,0 +1,17 @@
+"""The batched swarm simulator (SPEC §2): behaviour trees copied onto every agent."""
+
+from swarmrules.simulation.simulate import (
+    desired_vectors,
+    draw_headings,
+    random_initial_positions,
+    simulate,
+    simulate_trees,
+)
+
+__all__ = [
+    "desired_vectors",
+    "draw_headings",
+    "random_initial_positions",
+    "simulate",
+    "simulate_trees",
+]
