@@ -69,9 +69,11 @@ class SearchConfig:
     tournament: int = 3
     crossover: float = 0.5
     mutation: float = 0.3
+    novelty: bool = True  # re-mutate children that repeat an evaluated tree; paper: False
     method: str = "ga"  # or "exhaustive"
     protocol: str = "observed"  # or "paper"
-    replicates: int = 1
+    score: str = "energy"  # or "distance" (the paper's)
+    replicates: int = 4  # runs of a stochastic tree; the paper: 1
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -86,6 +88,10 @@ class SearchConfig:
         _check("seed", self.seed, 0, 2**63 - 1)
         if self.method not in ("ga", "exhaustive"):
             raise InputError(f"search must be 'ga' or 'exhaustive', got {self.method!r}")
+        if self.score not in ("energy", "distance"):
+            raise InputError(f"score must be 'energy' or 'distance', got {self.score!r}")
+        if self.score == "energy" and self.replicates < 2:
+            raise InputError("the energy score needs at least 2 replicates")
         if self.protocol not in ("observed", "paper"):
             raise InputError(f"protocol must be 'observed' or 'paper', got {self.protocol!r}")
 

@@ -1,0 +1,95 @@
+"""Batched, cached fitness of candidate trees against one observation.
+
+Within one run every candidate shares the initial state(s) and the random heading
+streams (common random numbers), so a tree's fitness depends only on its multiset of
+leaves and each multiset is simulated once. The first batch evaluated fixes the
+normalisation (SPEC §4).
+
+Scores (docs/model.md, "Scoring a stochastic tree"):
+- ``distance``: the paper's distance, averaged over the k replicate runs;
+- ``energy``: the energy score, mean_j d(O, A_j) − ½ mean_{j<l} d(A_j, A_l). It is a
+  proper scoring rule: in expectation the true tree scores best even when its runs are
+  noisy, whereas a plain distance favours deterministic look-alikes of a noisy tree.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from swarmrules.config import SimConfig
+from swarmrules.fitness import Normaliser, fitness
+from swarmrules.metrics import compute_metrics
+from swarmrules.simulation import simulate
+from swarmrules.trees import ACTIONS, Tree, encode_batch
+
+__all__ = ["Evaluator"]
+
+_RANDOM = ACTIONS.index("random")
+
+
+class Evaluator:
+    """Fitness of trees: simulate every needed replicate in one call, measure, compare.
+
+    observed: (frames, 9) metrics of the observation; initial: (I, agents, 2) with I = 1
+    (shared start) or I = k (one start per replicate); headings: (k, ticks, agents).
+    """
+
+    def __init__(self, observed, initial, headings, config: SimConfig, score="energy"):
+        self.observed = observed
+        self.initial = initial
+        self.headings = headings
+        self.config = config
+        self.score = score
+        self.norm: Normaliser | None = None
+        self.cache: dict[tuple[int, ...], float] = {}
+        self.hits = 0
+        self.runs = 0  # simulations run, replicates included
+
+    @property
+    def evaluations(self) -> int:
+        """Distinct trees simulated so far."""
+        return len(self.cache)
+
+    def replicates(self, tree: Tree) -> int:
+        """Runs a tree needs: one if nothing random differs between its replicates."""
+        stochastic = _RANDOM in tree.leaves or len(self.initial) > 1
+        return len(self.headings) if stochastic else 1
+
+    def simulate_metrics(self, trees: Sequence[Tree]) -> list[np.ndarray]:
+        """Metrics of each tree's replicate runs: a list of (runs, frames, 9)."""
+        counts = [self.replicates(t) for t in trees]
+        rows = np.repeat(encode_batch(trees), counts, axis=0)
+        reps = np.concatenate([np.arange(c) for c in counts])
+        init = self.initial[reps % len(self.initial)]
+        pos = simulate(rows, init, self.headings[reps], self.config)
+        self.runs += len(rows)
+        m = compute_metrics(pos, sensing_distance=self.config.sensing_distance)
+        return np.split(m, np.cumsum(counts)[:-1])
+
+    def _score(self, runs: np.ndarray) -> float:
+        d = fitness(self.observed, runs, self.norm)
+        if self.score == "distance" or len(runs) == 1:
+            return float(d.mean())
+        z = self.norm.apply(runs)
+        i, j = np.triu_indices(len(runs), 1)
+        spread = np.sqrt(((z[i] - z[j]) ** 2).sum(axis=(1, 2)))
+        return float(d.mean() - 0.5 * spread.mean())
+
+    def __call__(self, trees: Sequence[Tree]) -> np.ndarray:
+        """Fitness of each tree (lower is better), (len(trees),)."""
+        fresh = list({t.canonical: t for t in trees if t.canonical not in self.cache}.values())
+        self.hits += len(trees) - len(fresh)
+        if fresh:
+            metrics = self.simulate_metrics(fresh)
+            if self.norm is None:
+                self.norm = Normaliser.fit(np.concatenate(metrics))
+            for tree, runs in zip(fresh, metrics, strict=True):
+                self.cache[tree.canonical] = self._score(runs)
+        return np.array([self.cache[t.canonical] for t in trees])
+
+    def ranking(self, top: int | None = None) -> list[tuple[Tree, float]]:
+        """Distinct trees evaluated so far, best first (ties in canonical order)."""
+        items = sorted(self.cache.items(), key=lambda kv: (kv[1], kv[0]))
+        return [(Tree(k), f) for k, f in items[:top]]

@@ -1,0 +1,121 @@
+"""Extraction: the tree whose simulated swarm best matches an observed trajectory."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from swarmrules.config import SearchConfig, SimConfig, config_dict
+from swarmrules.fitness import Normaliser
+from swarmrules.metrics import compute_metrics
+from swarmrules.observation import Trajectory, clean, resample
+from swarmrules.search.evaluator import Evaluator
+from swarmrules.search.exhaustive import exhaustive_search
+from swarmrules.search.ga import genetic_search
+from swarmrules.simulation import draw_headings, random_initial_positions
+from swarmrules.trees import Tree
+
+__all__ = ["ExtractionResult", "extract", "prepare_observation", "candidate_config"]
+
+
+@dataclass
+class ExtractionResult:
+    tree: Tree
+    fitness: float
+    evaluations: int  # distinct trees simulated
+    cache_hits: int
+    runs: int  # simulations, replicates included
+    seconds: float
+    history: list[dict]  # per generation: best, mean, best_tree
+    ranking: list[tuple[Tree, float]]  # distinct trees seen, best first
+    search: SearchConfig
+    sim: SimConfig
+    normaliser: Normaliser | None = None  # lo/hi the search fixed on its first batch
+    warnings: list[str] = field(default_factory=list)
+
+    def to_dict(self, top: int = 10) -> dict:
+        return {
+            "tree": self.tree.text,
+            "leaves": self.tree.names,
+            "codes": self.tree.codes,
+            "fitness": self.fitness,
+            "evaluations": self.evaluations,
+            "cache_hits": self.cache_hits,
+            "runs": self.runs,
+            "seconds": self.seconds,
+            "search": config_dict(self.search),
+            "sim": config_dict(self.sim),
+            "ranking": [{"tree": t.text, "fitness": f} for t, f in self.ranking[:top]],
+            "history": self.history,
+            "normaliser": self.normaliser.to_dict() if self.normaliser else None,
+            "warnings": self.warnings,
+        }
+
+
+def prepare_observation(traj: Trajectory, sim: SimConfig) -> tuple[Trajectory, list[str]]:
+    """Clean NaN and resample onto the model's tick."""
+    cleaned, warnings = clean(traj)
+    return resample(cleaned, sim.tick), warnings
+
+
+def candidate_config(obs: Trajectory, sim: SimConfig) -> SimConfig:
+    """The candidates live in the observation's world: its arena, agents and duration."""
+    return dataclasses.replace(sim, arena=tuple(obs.arena), agents=obs.agents, ticks=obs.frames - 1)
+
+
+def _streams(seed: int, replicates: int) -> tuple[np.random.Generator, ...]:
+    ga, init, heads = np.random.SeedSequence(seed).spawn(3)
+    return (
+        np.random.default_rng(ga),
+        np.random.default_rng(init),
+        [np.random.default_rng(s) for s in heads.spawn(replicates)],
+    )
+
+
+def build_evaluator(obs: Trajectory, search: SearchConfig, sim: SimConfig, rngs) -> Evaluator:
+    _, init_rng, head_rngs = rngs
+    if search.protocol == "observed":
+        initial = np.ascontiguousarray(obs.positions[:1], dtype=np.float64)
+    else:  # one fresh start per replicate: the start is part of what is random
+        initial = np.stack(
+            [random_initial_positions(r, sim.agents, sim) for r in init_rng.spawn(len(head_rngs))]
+        )
+    headings = np.stack([draw_headings(r, sim.ticks, sim.agents) for r in head_rngs])
+    observed = compute_metrics(obs.positions, sensing_distance=sim.sensing_distance)
+    return Evaluator(observed, initial, headings, sim, score=search.score)
+
+
+def extract(
+    obs: Trajectory,
+    search: SearchConfig,
+    sim: SimConfig | None = None,
+    progress=None,
+) -> ExtractionResult:
+    """Search for the tree that reproduces `obs` (already cleaned and on the model tick
+    unless it is raw: it is prepared here either way)."""
+    start = time.perf_counter()
+    obs, warnings = prepare_observation(obs, sim or SimConfig())
+    sim = candidate_config(obs, sim or SimConfig())
+    rngs = _streams(search.seed, search.replicates)
+    evaluator = build_evaluator(obs, search, sim, rngs)
+    if search.method == "exhaustive":
+        tree, best, history = exhaustive_search(evaluator, search.leaves, progress)
+    else:
+        tree, best, history = genetic_search(evaluator, search, rngs[0], progress)
+    return ExtractionResult(
+        tree=tree,
+        fitness=best,
+        evaluations=evaluator.evaluations,
+        cache_hits=evaluator.hits,
+        runs=evaluator.runs,
+        seconds=time.perf_counter() - start,
+        history=history,
+        ranking=evaluator.ranking(),
+        search=search,
+        sim=sim,
+        normaliser=evaluator.norm,
+        warnings=warnings,
+    )
