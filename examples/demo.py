@@ -1,0 +1,52 @@
+"""The main job, end to end, with the command line tool a user would run:
+
+1. draw a random 3-leaf target tree (fixed seed) and simulate a swarm with it;
+2. render that swarm as a top-down video;
+3. extract the controller from the video alone (track, then search);
+4. write the report (report.html, figures, result.json) and say where it is.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from swarmrules.trees import multiset_exact, parse_tree, random_tree, set_jaccard
+
+SEED = 2022
+OUT = Path("demo-output")
+
+
+def swarmrules(*args: str) -> str:
+    exe = shutil.which("swarmrules") or str(Path(sys.executable).with_name("swarmrules"))
+    done = subprocess.run([exe, *args], capture_output=True, text=True)
+    if done.returncode:
+        sys.exit(done.stderr.strip() or f"swarmrules {args[0]} failed")
+    return done.stdout
+
+
+def main() -> None:
+    target = random_tree(SEED, 3)
+    OUT.mkdir(exist_ok=True)
+    observation, video = OUT / "observation.npz", OUT / "swarm.mp4"
+    print(f"target tree:     {target.text}  (seed {SEED})")
+    swarmrules("simulate", target.text, "--seed", str(SEED), "-o", str(observation))
+    swarmrules("render", str(observation), "-o", str(video))
+    print(f"video:           {video}")
+    result = json.loads(swarmrules("extract", str(video), "--json", "-o", str(OUT)))
+    found = parse_tree(result["tree"])
+    exact = "exact" if multiset_exact(found, target) else "no"
+    print(f"extracted tree:  {found.text}")
+    print(f"match:           {exact} (set Jaccard {set_jaccard(found, target):.2f})")
+    print(f"fitness:         {result['fitness']:.4f}")
+    print(f"verdict:         {result.get('verdict', 'n/a')}")
+    print(f"evaluations:     {result['evaluations']} distinct trees simulated")
+    print(f"search time:     {result['seconds']:.2f} s (after compilation)")
+    print(f"report:          {OUT / 'report.html'}")
+
+
+if __name__ == "__main__":
+    main()

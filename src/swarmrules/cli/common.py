@@ -1,0 +1,100 @@
+"""Options and helpers shared by several commands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from tqdm import tqdm
+
+from swarmrules.cli.args import positive_float, positive_int
+from swarmrules.config import SimConfig
+from swarmrules.errors import InputError
+from swarmrules.observation import Trajectory, atomic_write, read_trajectory
+
+__all__ = [
+    "add_input_options",
+    "add_sim_options",
+    "load_trajectory",
+    "sim_config",
+    "write_json",
+    "progress_bar",
+    "warn",
+]
+
+
+def add_input_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("input trajectories")
+    g.add_argument("--dt", type=positive_float, help="seconds per frame (CSV input)")
+    g.add_argument("--fps", type=positive_float, help="frames per second (CSV, idtracker.ai)")
+    g.add_argument("--scale", type=positive_float, help="input is in pixels: pixels per metre")
+    g.add_argument(
+        "--arena", type=positive_float, nargs=2, metavar=("W", "H"), help="arena size in metres"
+    )
+    g.add_argument(
+        "--allow-pickle",
+        action="store_true",
+        help="allow loading pickled idtracker.ai files you trust",
+    )
+
+
+def add_sim_options(p: argparse.ArgumentParser, *, world: bool = True) -> None:
+    g = p.add_argument_group("simulated world (defaults: the paper's)")
+    if world:
+        g.add_argument("--agents", type=positive_int, default=20, help="number of agents")
+        g.add_argument("--ticks", type=positive_int, default=100, help="ticks to simulate")
+        g.add_argument(
+            "--world",
+            type=positive_float,
+            nargs=2,
+            default=(8.0, 8.0),
+            metavar=("W", "H"),
+            help="arena width and height in metres (default 8 8)",
+        )
+    g.add_argument("--radius", type=positive_float, default=0.25, help="agent radius (m)")
+    g.add_argument("--sensing", type=positive_float, default=0.5, help="edge-to-edge sensing (m)")
+    g.add_argument("--speed", type=positive_float, default=1.0, help="speed (m/s)")
+    g.add_argument("--tick", type=positive_float, default=1.0, help="model tick (s)")
+
+
+def sim_config(args: argparse.Namespace) -> SimConfig:
+    extra = {}
+    if hasattr(args, "agents"):
+        extra = {"agents": args.agents, "ticks": args.ticks, "arena": tuple(args.world)}
+    return SimConfig(
+        radius=args.radius, sensing=args.sensing, speed=args.speed, tick=args.tick, **extra
+    )
+
+
+def load_trajectory(args: argparse.Namespace, path: str | None = None) -> Trajectory:
+    return read_trajectory(
+        path or args.input,
+        dt=args.dt,
+        fps=args.fps,
+        scale=args.scale,
+        arena=tuple(args.arena) if args.arena else None,
+        allow_pickle=args.allow_pickle,
+    )
+
+
+def write_json(path: Path, data: dict) -> None:
+    text = json.dumps(data, indent=2) + "\n"
+    atomic_write(path, lambda f: f.write(text.encode()))
+
+
+def progress_bar(total: int, desc: str) -> tqdm:
+    """A progress bar on stderr, shown only on a terminal."""
+    return tqdm(total=total, desc=desc, file=sys.stderr, disable=None, leave=False)
+
+
+def warn(message: str) -> None:
+    sys.stderr.write(f"warning: {message}\n")
+
+
+def output_dir(path: str) -> Path:
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"output {out} exists and is not a folder")
+    return out

@@ -1,0 +1,177 @@
+"""`swarmrules extract INPUT`: the behaviour tree that reproduces an observed swarm."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+from pathlib import Path
+
+from swarmrules import __version__
+from swarmrules.cli.args import nonneg_int, positive_int, seed_int, unit_float
+from swarmrules.cli.common import (
+    add_input_options,
+    add_sim_options,
+    load_trajectory,
+    output_dir,
+    progress_bar,
+    sim_config,
+    warn,
+    write_json,
+)
+from swarmrules.cli.track_cmd import add_track_options, run_tracker, summary_lines, track_options
+from swarmrules.config import SearchConfig
+from swarmrules.observation import detect_format, write_trajectory
+from swarmrules.report import assess, write_report
+from swarmrules.search import extract
+
+
+def add_parser(sub) -> None:
+    p = sub.add_parser(
+        "extract",
+        help="extract the behaviour tree of an observed swarm",
+        description="Search for the behaviour tree whose simulated swarm best reproduces "
+        "the swarm metrics of INPUT.",
+    )
+    p.add_argument("input", help="trajectory file (.npz, .csv, idtracker.ai .npy) or a video")
+    p.add_argument(
+        "-o", "--output", help="output folder (result.json, observation.npz, tracked.npz)"
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    g = p.add_argument_group("search (defaults: the paper's GA)")
+    g.add_argument("--leaves", type=positive_int, default=3, help="leaves per tree (default 3)")
+    g.add_argument("--population", type=positive_int, default=50)
+    g.add_argument("--generations", type=positive_int, default=30)
+    g.add_argument("--elitism", type=nonneg_int, default=3)
+    g.add_argument("--tournament", type=positive_int, default=3)
+    g.add_argument("--crossover", type=unit_float, default=0.5)
+    g.add_argument("--mutation", type=unit_float, default=0.3)
+    g.add_argument(
+        "--no-novelty",
+        dest="novelty",
+        action="store_false",
+        help="the paper's GA: children may repeat trees already evaluated",
+    )
+    g.add_argument("--seed", type=seed_int, default=0, help="search seed (default 0)")
+    g.add_argument(
+        "--protocol",
+        choices=("observed", "paper"),
+        default="observed",
+        help="candidates start from the observed first frame or from random ones",
+    )
+    g.add_argument("--search", choices=("ga", "exhaustive"), default="ga")
+    g.add_argument(
+        "--score",
+        choices=("energy", "distance"),
+        default="energy",
+        help="energy score (default) or the paper's plain distance",
+    )
+    g.add_argument(
+        "--replicates",
+        type=positive_int,
+        default=4,
+        help="runs of each stochastic tree (default 4; the paper: 1)",
+    )
+    g.add_argument("--top", type=positive_int, default=5, help="alternatives to show")
+    r = p.add_argument_group("report and confidence")
+    r.add_argument("--no-report", action="store_true", help="no report.html or figures in -o")
+    r.add_argument(
+        "--alternatives",
+        type=positive_int,
+        default=5,
+        metavar="K",
+        help="best distinct trees re-simulated on fresh seeds for the verdict (default 5)",
+    )
+    r.add_argument(
+        "--confidence-seeds",
+        type=positive_int,
+        default=16,
+        metavar="M",
+        help="fresh seed sets for the verdict and the fidelity, at least 2 (default 16)",
+    )
+    add_input_options(p)
+    add_sim_options(p, world=False)
+    add_track_options(p)
+    p.set_defaults(run=run)
+
+
+def search_config(args: argparse.Namespace) -> SearchConfig:
+    return SearchConfig(
+        leaves=args.leaves,
+        population=args.population,
+        generations=args.generations,
+        elitism=args.elitism,
+        tournament=args.tournament,
+        crossover=args.crossover,
+        mutation=args.mutation,
+        novelty=args.novelty,
+        method=args.search,
+        protocol=args.protocol,
+        score=args.score,
+        replicates=args.replicates,
+        seed=args.seed,
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    search, sim = search_config(args), sim_config(args)
+    out = output_dir(args.output) if args.output else None
+    tracking = None
+    if Path(args.input).is_file() and detect_format(args.input) == "video":
+        # a video: track it first (every frame; extract resamples onto the tick itself)
+        tracked = run_tracker(args.input, track_options(args))
+        traj, tracking = tracked.trajectory, tracked.summary
+        sys.stderr.write("\n".join(summary_lines(tracking)) + "\n")
+    else:
+        traj = load_trajectory(args)
+    total = 1 if search.method == "exhaustive" else search.generations
+    with progress_bar(total, "extract") as bar:
+        result = extract(traj, search, sim, progress=lambda *_: bar.update())
+    for w in result.warnings:
+        warn(w)
+    judged = assess(result, traj, alternatives=args.alternatives, seeds=args.confidence_seeds)
+    record = result.to_dict(top=args.top) | {
+        "input": str(args.input),
+        "true_tree": traj.tree,
+        "versions": {"swarmrules": __version__, "python": platform.python_version()},
+    }
+    record |= judged.confidence.to_dict()
+    if tracking is not None:
+        record["tracking"] = tracking
+    if out:
+        _write_outputs(out, traj, record, None if args.no_report else judged)
+    if args.json:
+        print(json.dumps({k: v for k, v in record.items() if k != "history"}))
+    else:
+        _print_text(record, out)
+    return 0
+
+
+def _write_outputs(out: Path, traj, record: dict, judged=None) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    write_trajectory(traj, out / "observation.npz")
+    if "tracking" in record:
+        write_trajectory(traj, out / "tracked.npz")  # the video's tracked trajectory
+    write_json(out / "result.json", record)
+    if judged is not None:  # after result.json: a failing figure must not lose the result
+        record["report"] = str(write_report(out, judged, record))
+
+
+def _print_text(record: dict, out: Path | None) -> None:
+    if record["true_tree"]:
+        print(f"true tree:      {record['true_tree']}")
+    print(f"extracted tree: {record['tree']}")
+    print(
+        f"fitness {record['fitness']:.4f}   {record['evaluations']} distinct trees simulated"
+        f"   {record['seconds']:.2f} s"
+    )
+    print("closest alternatives:")
+    for alt in record["ranking"][1:]:
+        print(f"  {alt['fitness']:9.4f}  {alt['tree']}")
+    print(f"verdict:        {record['verdict']} ({record['verdict_explanation']})")
+    print(f"fidelity:       {record['fidelity']['words']}")
+    if out:
+        print(f"results in {out}/")
+    if record.get("report"):
+        print(f"report:         {record['report']}")

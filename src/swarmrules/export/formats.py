@@ -1,0 +1,180 @@
+"""One entry point per direction: ``export_tree`` writes any format, ``load_source`` reads
+any input ``swarmrules export`` accepts.
+
+Inputs (recognised by content, not by file name):
+
+- an extraction's ``result.json``: a JSON object with ``leaves`` (action names) and/or
+  ``tree`` (text form), and optionally ``sim`` (the simulated world, whose sensing is
+  used by the py_trees export);
+- a tree in our JSON, ``{"type": "sequence", "children": [...]}``;
+- a BehaviorTree.CPP XML file (see ``btcpp.from_btcpp``);
+- a text file, or the argument itself, holding a tree in text form, e.g.
+  ``sequence(aggregation, random)`` or ``A R``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from swarmrules.config import SimConfig
+from swarmrules.errors import InputError
+from swarmrules.export._common import exportable
+from swarmrules.export.btcpp import from_btcpp, to_btcpp
+from swarmrules.export.dot import to_dot
+from swarmrules.export.pytrees import Sensing, to_pytrees_script
+from swarmrules.trees import Tree, parse_tree
+
+__all__ = [
+    "FORMATS",
+    "SUFFIXES",
+    "Source",
+    "export_tree",
+    "to_json_text",
+    "parse_source_text",
+    "load_source",
+]
+
+FORMATS: tuple[str, ...] = ("btcpp", "pytrees", "json", "dot")
+SUFFIXES: dict[str, str] = {
+    ".xml": "btcpp",
+    ".py": "pytrees",
+    ".json": "json",
+    ".dot": "dot",
+    ".gv": "dot",
+}
+MAX_INPUT_BYTES = 10_000_000  # a tree file is tiny; anything bigger is not one
+
+
+@dataclass(frozen=True)
+class Source:
+    """What was read: the tree, and the simulated world when the input said."""
+
+    tree: Tree
+    sim: SimConfig | None = None
+
+
+# ------------------------------------------------------------------------------ export
+def to_json_text(tree: Tree) -> str:
+    """Our JSON (``Tree.to_json``), indented, with a final newline."""
+    exportable(tree)
+    return json.dumps(json.loads(tree.to_json()), indent=2) + "\n"
+
+
+def export_tree(tree: Tree, fmt: str, sim: Sensing = None) -> str:
+    """The tree as text in ``fmt`` (one of ``FORMATS``); ``sim`` (the sensing ranges, see
+    ``pytrees.sensing_ranges``) is used by pytrees only."""
+    if fmt == "btcpp":
+        return to_btcpp(tree)
+    if fmt == "pytrees":
+        return to_pytrees_script(tree, sim)
+    if fmt == "json":
+        return to_json_text(tree)
+    if fmt == "dot":
+        return to_dot(tree)
+    raise InputError(f"unknown export format {fmt!r}; choose from {', '.join(FORMATS)}")
+
+
+# ------------------------------------------------------------------------------ import
+def load_source(arg: str | Path) -> Source:
+    """Read a tree from a file, or take ``arg`` itself as a tree in text form."""
+    path = Path(arg)
+    if path.is_file():
+        return parse_source_text(_read_text(path), origin=str(path))
+    if path.exists():
+        raise InputError(f"{path} is not a file")
+    text = str(arg)
+    if any(ch in text for ch in "./\\"):  # never in a tree's text form: it was a path
+        raise InputError(f"file not found: {text}")
+    try:
+        return Source(parse_tree(text))
+    except InputError as exc:
+        raise InputError(f"{text!r} is neither a file nor a tree: {exc}") from None
+
+
+def _read_text(path: Path) -> str:
+    try:
+        size = path.stat().st_size
+        if size > MAX_INPUT_BYTES:
+            raise InputError(f"{path} is too large ({size} bytes) to be a tree file")
+        data = path.read_bytes()
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise InputError(f"{path} is not a text file (a tree, result.json or XML)") from None
+
+
+def parse_source_text(text: str, origin: str = "input") -> Source:
+    """A tree from the content of a file: XML, JSON (result or tree) or tree text."""
+    stripped = text.strip()
+    if not stripped:
+        raise InputError(f"{origin} is empty")
+    if stripped.startswith("<"):
+        return Source(from_btcpp(stripped))
+    if stripped.startswith(("{", "[")):
+        return _from_json(stripped, origin)
+    try:
+        return Source(parse_tree(stripped))
+    except InputError as exc:
+        raise InputError(
+            f"{origin} is not a tree (text, our JSON, result.json or BehaviorTree.CPP XML): {exc}"
+        ) from None
+
+
+def _from_json(text: str, origin: str) -> Source:
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise InputError(f"{origin} is not valid JSON: {exc}") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{origin}: expected a JSON object (result.json or a tree)")
+    if "type" in data and "children" in data:
+        return Source(Tree.from_json(text))
+    if "leaves" in data or "tree" in data:
+        return Source(_result_tree(data, origin), _result_sim(data.get("sim"), origin))
+    raise InputError(
+        f"{origin}: a JSON object with neither 'leaves'/'tree' (result.json) "
+        "nor 'type'/'children' (a tree)"
+    )
+
+
+def _result_tree(data: dict, origin: str) -> Tree:
+    """The tree of a result.json: ``leaves`` and ``tree`` must agree when both exist."""
+    trees = []
+    if "leaves" in data:
+        leaves = data["leaves"]
+        if not isinstance(leaves, list) or not all(isinstance(x, str) for x in leaves):
+            raise InputError(f"{origin}: 'leaves' must be a list of action names")
+        trees.append(Tree.from_names(leaves))
+    if "tree" in data:
+        if not isinstance(data["tree"], str):
+            raise InputError(f"{origin}: 'tree' must be a tree in text form")
+        trees.append(parse_tree(data["tree"]))
+    if len(trees) == 2 and trees[0] != trees[1]:
+        raise InputError(f"{origin}: 'leaves' and 'tree' disagree")
+    return trees[0]
+
+
+def _result_sim(sim: object, origin: str) -> SimConfig | None:
+    """The SimConfig of a result.json's ``sim`` (written by ``config_dict``), if any."""
+    if sim is None:
+        return None
+    if not isinstance(sim, dict):
+        raise InputError(f"{origin}: 'sim' must be a JSON object")
+    known = {f.name for f in dataclasses.fields(SimConfig)}
+    values = {k: v for k, v in sim.items() if k in known}
+    if values.get("perception_range", 0) is None:
+        values["perception_range"] = math.inf
+    try:
+        if "arena" in values:
+            values["arena"] = tuple(values["arena"])
+        return SimConfig(**values)
+    except InputError as exc:
+        raise InputError(f"{origin}: 'sim': {exc}") from None
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"{origin}: 'sim' is not a valid simulation config: {exc}") from None

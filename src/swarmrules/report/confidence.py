@@ -1,0 +1,325 @@
+"""How much to trust an extraction: alternatives on fresh seeds, a verdict, fidelity.
+
+The search scores every tree under one set of random streams (common random numbers),
+so its ranking carries seed noise. Here the chosen tree and the next best distinct trees
+are re-simulated under ``m`` fresh seed sets that the search never used, each scored
+exactly as the search scored it (same normaliser, same score, same replicates), and:
+
+- a runner-up is **distinguishable** when it scores worse than the chosen tree by more
+  than the seed noise: the mean of the paired per-seed differences exceeds two standard
+  errors of that mean (and a float-rounding floor, ``GAP_FLOOR``). Pairing is sound
+  because every tree of one seed set shares its streams, as in the search;
+- two trees with the **same motion** (``motion.py``: proportional leaf vectors) are
+  never distinguishable, whatever the simulation says: rounding differences between
+  them are amplified by collisions into gaps that look real for deterministic trees;
+- the verdict is ``unique`` when every runner-up is distinguishable and no other tree of
+  the same length has the same motion, otherwise ``ambiguous between A and B (and …)``;
+- **fidelity** (``fidelity.py``) compares the distance from the observation to fresh
+  runs of the chosen tree with the distances between those runs: an observation that
+  the tree explains is just one more run of it.
+
+Everything is a pure function of the extraction result and the observation; the seeds
+are derived from the search seed (``confidence_seeds``), so a report is reproducible.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from swarmrules.config import SimConfig
+from swarmrules.errors import InputError
+from swarmrules.fitness import Normaliser
+from swarmrules.metrics import compute_metrics
+from swarmrules.observation import Trajectory
+from swarmrules.report.fidelity import GAP_FLOOR, Fidelity, fidelity
+from swarmrules.report.motion import equivalent_trees, motion_signature
+from swarmrules.search import Evaluator, prepare_observation
+from swarmrules.search.extract import ExtractionResult
+from swarmrules.simulation import draw_headings, random_initial_positions, simulate
+from swarmrules.trees import Tree, encode_batch
+
+__all__ = [
+    "GAP_FLOOR",
+    "Alternative",
+    "Assessment",
+    "Confidence",
+    "Fidelity",
+    "assess",
+    "compare",
+    "confidence_seeds",
+    "equivalent_trees",
+    "fidelity",
+    "fresh_inputs",
+    "motion_signature",
+    "replicate_scores",
+    "search_normaliser",
+    "verdict",
+]
+
+# Spawn key of the confidence streams: the search uses the children 0, 1, 2 of its seed.
+CONFIDENCE_KEY = 0xC0F1DE
+
+
+@dataclass(frozen=True)
+class Alternative:
+    """One tree re-simulated on the fresh seed sets, compared with the chosen tree."""
+
+    tree: Tree
+    search_fitness: float | None  # its fitness in the search (None: never evaluated)
+    scores: np.ndarray  # (seeds,) the search's score on each fresh seed set
+    gap: float = 0.0  # mean of (this − chosen) over the seed sets; > 0: worse
+    gap_se: float = 0.0  # standard error of that mean
+    noise: float = 0.0  # standard deviation of the paired differences (seed noise)
+    same_motion: bool = False  # proportional leaf vectors: the same controller
+    distinguishable: bool | None = None  # None for the chosen tree itself
+
+    @property
+    def mean(self) -> float:
+        return float(self.scores.mean())
+
+    @property
+    def sd(self) -> float:
+        return float(self.scores.std(ddof=1)) if len(self.scores) > 1 else 0.0
+
+    def to_dict(self) -> dict:
+        return {
+            "tree": self.tree.text,
+            "codes": self.tree.codes,
+            "search_fitness": self.search_fitness,
+            "mean": self.mean,
+            "sd": self.sd,
+            "scores": self.scores.tolist(),
+            "gap": self.gap,
+            "gap_se": self.gap_se,
+            "noise": self.noise,
+            "same_motion": self.same_motion,
+            "distinguishable": self.distinguishable,
+        }
+
+
+@dataclass(frozen=True)
+class Confidence:
+    """Alternatives (chosen tree first), equivalent trees, verdict, fidelity."""
+
+    alternatives: list[Alternative]
+    equivalent: list[Tree]  # other trees of the same length with the same motion
+    verdict: str  # "unique", "ambiguous between …" or "untested"
+    explanation: str
+    fidelity: Fidelity
+    seeds: int
+    replicates: int
+
+    @property
+    def chosen(self) -> Tree:
+        return self.alternatives[0].tree
+
+    @property
+    def unique(self) -> bool:
+        return self.verdict == "unique"
+
+    def to_dict(self) -> dict:
+        """The keys added to result.json and to the ``--json`` object."""
+        return {
+            "verdict": self.verdict,
+            "verdict_explanation": self.explanation,
+            "alternatives": [a.to_dict() for a in self.alternatives],
+            "equivalent_trees": [t.text for t in self.equivalent],
+            "fidelity": self.fidelity.to_dict(),
+            "confidence": {
+                "seeds": self.seeds,
+                "replicates": self.replicates,
+                "rule": "distinguishable: mean paired gap > 2 standard errors and "
+                f"> {GAP_FLOOR:g}, and not the same motion",
+            },
+        }
+
+
+@dataclass(frozen=True)
+class Assessment:
+    """Everything the report draws, computed once."""
+
+    confidence: Confidence
+    observation: Trajectory  # cleaned and on the model tick
+    sim: SimConfig
+    observed_metrics: np.ndarray  # (frames, 9)
+    run_metrics: np.ndarray  # (runs, frames, 9): fresh runs of the chosen tree
+    run_positions: np.ndarray  # (frames, agents, 2): the first fresh run of it
+    normaliser: Normaliser
+
+
+# --- fresh seeds -------------------------------------------------------------------
+
+
+def confidence_seeds(seed: int, count: int) -> list[np.random.SeedSequence]:
+    """One SeedSequence per fresh seed set, disjoint from the search's streams.
+
+    Children of a fixed spawn key, so asking for more seed sets keeps the first ones."""
+    return np.random.SeedSequence(seed, spawn_key=(CONFIDENCE_KEY,)).spawn(count)
+
+
+def fresh_inputs(
+    obs: Trajectory, protocol: str, replicates: int, sim: SimConfig, seq
+) -> tuple[np.ndarray, np.ndarray]:
+    """(initial (I, agents, 2), headings (replicates, ticks, agents)) for one seed set.
+
+    The observed protocol starts from the observation's first frame (I = 1); the paper
+    protocol draws a fresh start per replicate (I = replicates), as the search does."""
+    init_seq, head_seq = seq.spawn(2)
+    rngs = [np.random.default_rng(s) for s in head_seq.spawn(replicates)]
+    heads = np.stack([draw_headings(r, sim.ticks, sim.agents) for r in rngs])
+    if protocol == "observed":
+        initial = np.ascontiguousarray(obs.positions[:1], dtype=np.float64)
+    else:
+        starts = [np.random.default_rng(s) for s in init_seq.spawn(replicates)]
+        initial = np.stack([random_initial_positions(r, sim.agents, sim) for r in starts])
+    return initial, heads
+
+
+def search_normaliser(result: ExtractionResult, obs: Trajectory) -> Normaliser:
+    """The normaliser the search fixed on its first batch, so fresh scores are comparable
+    with the search's fitness."""
+    return result.normaliser
+
+
+def replicate_scores(
+    trees: list[Tree],
+    observed: np.ndarray,
+    norm: Normaliser,
+    inputs: list[tuple[np.ndarray, np.ndarray]],
+    sim: SimConfig,
+    score: str,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Scores (trees, seed sets) and the chosen tree's (trees[0]) runs (runs, frames, 9).
+
+    One Evaluator per seed set, with the search's normaliser: its scoring code is the
+    search's, so a score here is one more draw of the search's fitness."""
+    scores = np.empty((len(trees), len(inputs)))
+    runs = []
+    for j, (initial, heads) in enumerate(inputs):
+        evaluator = Evaluator(observed, initial, heads, sim, score=score)
+        evaluator.norm = norm
+        scores[:, j] = evaluator(trees)
+        runs.append(evaluator.simulate_metrics(trees[:1])[0])
+    return scores, np.concatenate(runs)
+
+
+# --- comparison and verdict --------------------------------------------------------
+
+
+def compare(chosen: np.ndarray, other: np.ndarray) -> tuple[float, float, float, bool]:
+    """(gap, standard error, noise, distinguishable) of other − chosen, paired by seed."""
+    diff = np.asarray(other, dtype=float) - np.asarray(chosen, dtype=float)
+    noise = float(diff.std(ddof=1)) if len(diff) > 1 else 0.0
+    gap, se = float(diff.mean()), noise / math.sqrt(len(diff))
+    return gap, se, noise, bool(gap > 2.0 * se and gap > GAP_FLOOR)
+
+
+def _alternatives(
+    trees: list[Tree], fit: list[float | None], scores: np.ndarray
+) -> list[Alternative]:
+    key = motion_signature(trees[0])
+    out = [Alternative(trees[0], fit[0], scores[0])]
+    for tree, f, s in zip(trees[1:], fit[1:], scores[1:], strict=True):
+        gap, se, noise, apart = compare(scores[0], s)
+        same = motion_signature(tree) == key
+        out.append(Alternative(tree, f, s, gap, se, noise, same, apart and not same))
+    return out
+
+
+def _join(texts: list[str]) -> str:
+    return texts[0] if len(texts) == 1 else ", ".join(texts[:-1]) + " and " + texts[-1]
+
+
+def verdict(
+    alternatives: list[Alternative], equivalent: list[Tree], fit: Fidelity | None = None
+) -> tuple[str, str]:
+    """(verdict, one-sentence explanation) in plain words.
+
+    The verdict compares the trees the search found; a poor fidelity adds a caveat,
+    since then a better tree may exist that the search never tried."""
+    text, why = _verdict(alternatives, equivalent)
+    if fit is not None and not fit.good:
+        why += (
+            "; but the observation is not reproduced well by any of them, so a better "
+            "tree may exist that the search did not find"
+        )
+    return text, why
+
+
+def _verdict(alternatives: list[Alternative], equivalent: list[Tree]) -> tuple[str, str]:
+    chosen = alternatives[0].tree
+    same = [a.tree for a in alternatives[1:] if a.same_motion]
+    same += [t for t in equivalent if t.canonical not in {s.canonical for s in same}]
+    close = [a for a in alternatives[1:] if not a.distinguishable and not a.same_motion]
+    better = [a.tree for a in close if a.gap < -max(2.0 * a.gap_se, GAP_FLOOR)]
+    noisy = [a.tree for a in close if a.tree not in better]
+    if same or close:
+        reasons = []
+        if same:
+            reasons.append(f"{_join([t.codes for t in same])} moves exactly like it")
+        if noisy:
+            reasons.append(
+                f"{_join([t.codes for t in noisy])} scores within the noise between seeds"
+            )
+        if better:
+            reasons.append(f"{_join([t.codes for t in better])} scores better on fresh seeds")
+        text = "ambiguous between " + _join([t.text for t in [chosen, *same, *noisy, *better]])
+        return text, f"{chosen.codes} is not the only fit: " + "; ".join(reasons)
+    if len(alternatives) < 2:
+        return "untested", "no alternative tree was re-simulated, so nothing was compared"
+    margins = [a.gap / a.gap_se for a in alternatives[1:] if a.gap_se > 0]
+    why = (
+        f"each of the {len(alternatives) - 1} closest alternatives scores worse than "
+        f"{chosen.codes} by more than the noise between seeds"
+    )
+    if margins:
+        why += f" (the closest call by {min(margins):.1f} standard errors)"
+    return "unique", why
+
+
+# --- everything --------------------------------------------------------------------
+
+
+def _candidates(result: ExtractionResult, k: int) -> tuple[list[Tree], list[float | None]]:
+    """The chosen tree, then the best other distinct trees of the ranking: k in all."""
+    fit = {t.canonical: f for t, f in result.ranking}
+    others = [t for t, _ in result.ranking if t.canonical != result.tree.canonical]
+    trees = [result.tree, *others[: max(k - 1, 0)]]
+    return trees, [fit.get(t.canonical) for t in trees]
+
+
+def assess(
+    result: ExtractionResult,
+    traj: Trajectory,
+    *,
+    alternatives: int = 5,
+    seeds: int = 16,
+    seed: int | None = None,
+) -> Assessment:
+    """Re-simulate the top `alternatives` trees on `seeds` fresh seed sets and judge.
+
+    traj: the observation as given to ``extract`` (it is prepared the same way); seed:
+    root of the fresh seed sets (default: the search seed, under its own spawn key)."""
+    if seeds < 2:
+        raise InputError(f"confidence needs at least 2 fresh seed sets, got {seeds}")
+    obs, _ = prepare_observation(traj, result.sim)
+    sim, search = result.sim, result.search
+    observed = compute_metrics(obs.positions, sensing_distance=sim.sensing_distance)
+    norm = search_normaliser(result, obs)
+    inputs = [
+        fresh_inputs(obs, search.protocol, search.replicates, sim, s)
+        for s in confidence_seeds(search.seed if seed is None else seed, seeds)
+    ]
+    trees, search_fitness = _candidates(result, alternatives)
+    scores, runs = replicate_scores(trees, observed, norm, inputs, sim, search.score)
+    alts = _alternatives(trees, search_fitness, scores)
+    equivalent = equivalent_trees(result.tree)
+    fid = fidelity(observed, runs, norm)
+    text, why = verdict(alts, equivalent, fid)
+    conf = Confidence(alts, equivalent, text, why, fid, seeds, search.replicates)
+    initial, heads = inputs[0]
+    positions = simulate(encode_batch([result.tree]), initial[:1], heads[:1], sim)[0]
+    return Assessment(conf, obs, sim, observed, runs, positions, norm)

@@ -1,0 +1,87 @@
+"""Behavioural fidelity: is the observation just one more run of the chosen tree?
+
+The distance from the observation to fresh runs of the tree is compared with the
+distances between those runs (the search's normalised distance throughout). If the tree
+explains the observation, the observation is exchangeable with its runs: the ratio is
+about 1 and the observation is not further out than a typical run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.distance import pdist, squareform
+
+from swarmrules.fitness import Normaliser, fitness
+
+__all__ = ["GAP_FLOOR", "TYPICAL", "Fidelity", "fidelity"]
+
+# Gaps below this (in fitness units, which are O(1..10)) are float rounding, not evidence.
+GAP_FLOOR = 1e-6
+TYPICAL = 0.05  # below this share of runs as far out, the observation is not a run
+
+
+@dataclass(frozen=True)
+class Fidelity:
+    """Observation-to-runs distance against run-to-run distance of the chosen tree."""
+
+    to_observation: float  # mean_j d(O, A_j)
+    between_runs: float  # mean_{i<j} d(A_i, A_j)
+    ratio: float | None  # to_observation / between_runs (None when runs do not vary)
+    typicality: float  # share of runs at least as far from the other runs as O is
+    runs: int
+    level: str  # "exact", "faithful", "not exact" or "not faithful"
+    words: str
+
+    @property
+    def good(self) -> bool:
+        return self.level in ("exact", "faithful")
+
+    def to_dict(self) -> dict:
+        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+
+
+def _pairwise(z: np.ndarray) -> np.ndarray:
+    """Distances (runs, runs) between normalised runs z (runs, frames, channels).
+
+    Computed from differences (not the Gram matrix), so identical runs are exactly 0."""
+    return squareform(pdist(z.reshape(len(z), -1)))
+
+
+def _fidelity_words(to_obs: float, between: float, typical: float, ratio) -> tuple[str, str]:
+    """(level, sentence): exact, not exact, faithful or not faithful."""
+    if between <= GAP_FLOOR:
+        if to_obs <= GAP_FLOOR:
+            return "exact", "the tree reproduces the observation, and its runs do not vary"
+        return "not exact", (
+            f"the tree's runs do not vary from this start, and the observation is "
+            f"{to_obs:.3g} away from them"
+        )
+    if typical >= TYPICAL:
+        return "faithful", (
+            f"the observation is as close to the tree's runs as they are to each other "
+            f"(ratio {ratio:.2f}; {typical:.0%} of runs are at least as far out)"
+        )
+    return "not faithful", (
+        f"the observation lies outside the tree's own variability "
+        f"(ratio {ratio:.2f}; fewer than {TYPICAL:.0%} of runs are as far out)"
+    )
+
+
+def fidelity(observed: np.ndarray, runs: np.ndarray, norm: Normaliser) -> Fidelity:
+    """d(O, runs) against d(run, run), with the search's distance.
+
+    Typicality treats each run in turn as a pseudo-observation: the share of runs whose
+    mean distance to the other runs is at least the observation's (a rank p-value)."""
+    to_obs = float(fitness(observed, runs, norm).mean())
+    n = len(runs)
+    between, typical, ratio = 0.0, 1.0, None
+    if n > 1:
+        d = _pairwise(norm.apply(runs))
+        between = float(d[np.triu_indices(n, 1)].mean())
+        null = d.sum(axis=1) / (n - 1)  # each run's mean distance to the others
+        typical = float((1 + np.sum(null >= to_obs - 1e-12)) / (n + 1))
+        ratio = to_obs / between if between > GAP_FLOOR else None
+    level, words = _fidelity_words(to_obs, between, typical, ratio)
+    return Fidelity(to_obs, between, ratio, typical, n, level, f"{level}: {words}")

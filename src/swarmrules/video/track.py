@@ -1,0 +1,421 @@
+"""Tracking a video back to a trajectory (SPEC §6).
+
+Two sequential passes over the video (frames are only ever read in order):
+
+1. **sample**: evenly spaced frames, the frame count and rate. From them: the background
+   (per-pixel median), the arena and the calibration, the noise level, the polarity
+   (dark agents on a light floor or the reverse), the threshold (half the agents'
+   relative contrast), agents that never moved removed from the background, the area of
+   one agent and the number of agents;
+2. **track**: in each frame, threshold against the background, take the blobs within the
+   area range, give each blob its number of agents (area / agent area, nudged towards the
+   expected count), split blobs of several agents by k-means started from the predicted
+   positions, and link the positions into identities (``link.Linker``).
+
+Then short gaps are bridged, pixels become metres, and the result is a ``Trajectory``
+with one frame per video frame (dt = 1 / fps), or resampled onto ``tick``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from swarmrules.errors import InputError
+from swarmrules.observation import Trajectory, resample
+from swarmrules.video import background as bgm
+from swarmrules.video.calibration import Calibration, calibrate, roi_slices
+from swarmrules.video.detect import (
+    COMPACT,
+    MIN_BLOB,
+    agent_counts,
+    blob_pixels,
+    estimate_agent_area,
+    estimate_count,
+    find_blobs,
+)
+from swarmrules.video.link import Linker, bridge_gaps
+from swarmrules.video.split import shape_of, split_blob
+from swarmrules.video.videoio import (
+    check_video_file,
+    iter_gray_frames,
+    open_capture,
+    read_samples,
+    read_sidecar,
+)
+
+__all__ = ["TrackOptions", "TrackResult", "DetectionModel", "track_video"]
+
+SAMPLE_BYTES = 64e6  # memory for the sample frames of the first pass
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrackOptions:
+    """Options of the tracker; None means "find it from the video".
+
+    roi: (x, y, width, height) pixels, the arena's rectangle (detection stays inside it);
+    arena: (width, height) metres; scale: pixels per metre; count: number of agents;
+    area: (min, max) blob area in pixels (blobs outside are ignored); agent_area: area of
+    one agent in pixels (for splitting); polarity: "auto", "dark" (dark agents on a light
+    floor) or "light"; threshold: grey levels an agent pixel differs from the floor by
+    (at the floor's median brightness); background: "auto" (median, then agents that
+    never moved removed) or "median"; max_gap: longest run of missing frames bridged;
+    gate: largest distance (pixels) an agent moves between frames; fps: frame rate when
+    the file's is missing or wrong; tick: resample onto this many seconds per frame.
+    """
+
+    roi: tuple[float, float, float, float] | None = None
+    arena: tuple[float, float] | None = None
+    scale: float | None = None
+    count: int | None = None
+    area: tuple[float, float] | None = None
+    agent_area: float | None = None
+    polarity: str = "auto"
+    threshold: float | None = None
+    background: str = "auto"
+    max_gap: int = 10
+    gate: float | None = None
+    fps: float | None = None
+    tick: float | None = None
+    max_samples: int = 48
+
+    def __post_init__(self) -> None:
+        if self.polarity not in ("auto", "dark", "light"):
+            raise InputError(f"polarity must be auto, dark or light, got {self.polarity!r}")
+        if self.background not in ("auto", "median"):
+            raise InputError(f"background must be auto or median, got {self.background!r}")
+        positive = {
+            "scale": self.scale,
+            "agent area": self.agent_area,
+            "threshold": self.threshold,
+            "gate": self.gate,
+            "fps": self.fps,
+            "tick": self.tick,
+        }
+        for name, value in positive.items():
+            if value is not None and not (math.isfinite(value) and value > 0):
+                raise InputError(f"{name} must be a positive number, got {value}")
+        if self.count is not None and not 1 <= self.count <= 100_000:
+            raise InputError(f"count must be a whole number >= 1, got {self.count}")
+        if self.max_gap < 0:
+            raise InputError(f"max gap must be >= 0 frames, got {self.max_gap}")
+        if self.max_samples < 3:
+            raise InputError("max_samples must be at least 3")
+        if self.area is not None and not 0 <= self.area[0] < self.area[1]:
+            raise InputError(
+                f"area range must be MIN MAX with 0 <= MIN < MAX pixels, got {self.area}"
+            )
+        if self.arena is not None and min(self.arena) <= 0:
+            raise InputError(f"arena must be positive metres, got {self.arena}")
+        if self.roi is not None and (self.roi[2] < 2 or self.roi[3] < 2 or min(self.roi[:2]) < 0):
+            raise InputError(f"region must be X Y W H pixels with W, H >= 2, got {self.roi}")
+
+
+@dataclass(frozen=True)
+class DetectionModel:
+    """What the first pass learnt. trigger: (h, w) uint8 per-pixel level (see
+    ``background.trigger_image``); areas in pixels; gate in pixels per frame."""
+
+    polarity: str
+    threshold: float
+    noise: float
+    trigger: np.ndarray
+    agent_area: float
+    min_area: float
+    max_area: float
+    count: int
+    gate: float
+    static_regions: int
+    shape: np.ndarray | None  # (2,) covariance eigenvalues of one agent's pixels
+
+    def summary(self) -> dict:
+        return {
+            "polarity": self.polarity,
+            "threshold": round(self.threshold, 2),
+            "noise_sigma": round(self.noise, 2),
+            "agent_area_px": round(self.agent_area, 1),
+            "area_range_px": [round(self.min_area, 1), _json_num(self.max_area)],
+            "gate_px": round(self.gate, 2),
+            "static_regions_removed": self.static_regions,
+            "agent_shape_px": None if self.shape is None else [round(v, 2) for v in self.shape],
+        }
+
+
+@dataclass
+class TrackResult:
+    """trajectory: metres (dt = 1/fps, or the tick); pixels: (frames, n, 2) raw tracked
+    pixel positions (NaN: not detected); detected: (frames, n) bool; summary: the
+    figures printed by the CLI; warnings: one string each."""
+
+    trajectory: Trajectory
+    pixels: np.ndarray
+    detected: np.ndarray
+    calibration: Calibration
+    model: DetectionModel
+    summary: dict
+    warnings: list[str] = field(default_factory=list)
+
+
+def _json_num(v: float):
+    return None if not math.isfinite(v) else round(float(v), 1)
+
+
+def _no_agents(path: Path, why: str) -> InputError:
+    return InputError(f"no agents found in {path}: {why}")
+
+
+def learn_model(
+    samples: np.ndarray, background: np.ndarray, opts: TrackOptions, path: Path
+) -> DetectionModel:
+    """The detection model from (k, h, w) uint8 samples and their (h, w) median."""
+    sigma = bgm.noise_sigma(samples, background)
+    surface = bgm.lighting_surface(background)
+    polarity, t0 = _polarity_and_threshold(samples, background, surface, sigma, opts, path)
+    lo, hi = opts.area if opts.area else (MIN_BLOB, math.inf)
+    lo = max(lo, MIN_BLOB)
+
+    def blobs_of(trig: np.ndarray) -> list:
+        return [find_blobs(bgm.agent_mask(s, trig, polarity), lo, hi) for s in samples]
+
+    trigger = bgm.trigger_image(background, t0, sigma, polarity)
+    blobs = blobs_of(trigger)
+    area = opts.agent_area or estimate_agent_area([b.compact() for b in blobs], opts.count)
+    if area is None:
+        raise _no_agents(path, f"no {polarity} blob within the area range in any frame")
+    static = 0
+    if opts.background == "auto":
+        limit = (opts.count * area * 1.5) if opts.count else 0.5 * background.size
+        repaired, static, _ = bgm.repair_static(background, surface, polarity, t0, area, limit)
+        if static:
+            # agents that sat still left slivers in the first estimate: measure again
+            trigger = bgm.trigger_image(repaired, t0, sigma, polarity)
+            blobs = blobs_of(trigger)
+            if not opts.agent_area:
+                area = estimate_agent_area([b.compact() for b in blobs], opts.count) or area
+    min_area = lo if opts.area else max(lo, 0.3 * area)
+    areas = [b.areas[(b.areas >= min_area) & (b.areas <= hi)] for b in blobs]
+    count = opts.count or estimate_count(areas, area)
+    if count < 1 or not any(a.size for a in areas):
+        raise _no_agents(path, "no blob of an agent's size in any frame")
+    return DetectionModel(
+        polarity=polarity,
+        threshold=float(t0),
+        noise=sigma,
+        trigger=trigger,
+        agent_area=float(area),
+        min_area=min_area,
+        max_area=hi,
+        count=count,
+        gate=opts.gate or max(2.0 * math.sqrt(area / math.pi), 3.0),
+        static_regions=static,
+        shape=_agent_shape(samples, trigger, polarity, blobs, area),
+    )
+
+
+def _polarity_and_threshold(samples, background, surface, sigma, opts, path):
+    """(polarity, t0) from the options or, for "auto"/None, from a dozen samples."""
+    few = samples[:: max(1, samples.shape[0] // 12)][:12]  # plenty, and little float work
+    polarity = opts.polarity
+    if polarity == "auto":
+        polarity = bgm.choose_polarity(few, background, surface, sigma)
+        if polarity is None:
+            raise _no_agents(path, "nothing in the video differs from its background")
+    diff = bgm.agent_difference(few, background, polarity)
+    t0 = opts.threshold or bgm.contrast_threshold(diff, sigma)
+    if t0 is None:
+        raise _no_agents(path, f"nothing {polarity} stands out from the background")
+    return polarity, t0
+
+
+def _agent_shape(samples, trigger, polarity, blobs, area) -> np.ndarray | None:
+    """(2,) median covariance eigenvalues of up to 60 lone agents (blobs of one agent's
+    area, not slivers) in the samples; None if there are none."""
+    found = []
+    for s, b in zip(samples, blobs, strict=True):
+        lone = np.flatnonzero(
+            (b.areas >= 0.75 * area) & (b.areas <= 1.25 * area) & (b.roundness >= COMPACT)
+        )
+        if lone.size:
+            mask = bgm.agent_mask(s, trigger, polarity)
+            found += [shape_of(blob_pixels(b.contours[j], mask)) for j in lone[:10]]
+        if len(found) >= 60:
+            break
+    return np.median(np.stack(found), axis=0) if found else None
+
+
+def _priors(contour: np.ndarray, pred: np.ndarray, k: int, reach: float) -> np.ndarray:
+    """Up to k predicted positions (p, 2) lying in the contour or within ``reach`` of it,
+    the deepest inside first."""
+    x, y, w, h = cv2.boundingRect(contour)
+    near = (
+        (pred[:, 0] >= x - reach)
+        & (pred[:, 0] <= x + w + reach)
+        & (pred[:, 1] >= y - reach)
+        & (pred[:, 1] <= y + h + reach)
+    )
+    cand = pred[near]
+    if cand.shape[0] == 0:
+        return cand
+    depth = np.array([cv2.pointPolygonTest(contour, (float(u), float(v)), True) for u, v in cand])
+    order = np.argsort(-depth)
+    order = order[depth[order] >= -reach][:k]
+    return cand[order]
+
+
+def hidden_agents(blobs, counts: np.ndarray, pred: np.ndarray, model: DetectionModel):
+    """(k,) counts raised where the tracker expects more agents than the area says.
+
+    When agents overlap (a crowd pressing together) their blob covers fewer agent areas
+    than it holds. If the frame is short of the expected count, a blob gets up to as
+    many agents as there are predicted positions inside it, while each keeps at least
+    half an agent area. pred: (p, 2) predicted positions of the identities seen so far.
+    """
+    short = model.count - int(counts.sum())
+    if short <= 0 or pred.shape[0] == 0:
+        return counts
+    inside = np.zeros(counts.size, dtype=np.int64)
+    for j, contour in enumerate(blobs.contours):
+        if blobs.areas[j] < 1.2 * model.agent_area:
+            continue  # a lone agent is never split
+        x, y, w, h = cv2.boundingRect(contour)
+        near = pred[
+            (pred[:, 0] >= x) & (pred[:, 0] <= x + w) & (pred[:, 1] >= y) & (pred[:, 1] <= y + h)
+        ]
+        inside[j] = sum(
+            cv2.pointPolygonTest(contour, (float(u), float(v)), False) >= 0 for u, v in near
+        )
+    room = np.minimum(inside, np.floor(blobs.areas / (0.5 * model.agent_area))) - counts
+    out = counts.copy()
+    for j in np.argsort(-room):
+        if short <= 0 or room[j] <= 0:
+            break
+        add = int(min(room[j], short))
+        out[j] += add
+        short -= add
+    return out
+
+
+def frame_positions(mask: np.ndarray, model: DetectionModel, pred: np.ndarray) -> np.ndarray:
+    """(d, 2) agent positions (ROI pixels) in one frame's (h, w) agent mask.
+
+    pred: (n, 2) positions the linker expects (NaN rows: identities not seen yet)."""
+    blobs = find_blobs(mask, model.min_area, model.max_area)
+    pred = pred[np.isfinite(pred[:, 0])]
+    counts = agent_counts(blobs.areas, model.agent_area, model.count)
+    counts = hidden_agents(blobs, counts, pred, model)
+    if (counts <= 1).all():
+        return blobs.centroids
+    parts = [blobs.centroids[counts == 1]]
+    for j in np.flatnonzero(counts > 1):
+        contour, k = blobs.contours[j], int(counts[j])
+        priors = _priors(contour, pred, k, 0.5 * model.gate)
+        parts.append(split_blob(blob_pixels(contour, mask), k, priors, model.shape))
+    return np.concatenate(parts)
+
+
+def _first_pass(path: Path, opts: TrackOptions) -> tuple[np.ndarray, int, float, list[str]]:
+    """(samples, frames, fps, warnings) with the frame rate settled."""
+    warnings: list[str] = []
+    probe, _ = open_capture(path)
+    size = (int(probe.get(cv2.CAP_PROP_FRAME_WIDTH)), int(probe.get(cv2.CAP_PROP_FRAME_HEIGHT)))
+    probe.release()
+    per_frame = max(size[0] * size[1], 1)
+    max_samples = int(min(opts.max_samples, max(8, SAMPLE_BYTES // per_frame)))
+    samples, frames, file_fps, announced = read_samples(path, max_samples)
+    if frames < 2:
+        raise InputError(f"{path} has only {frames} frame; tracking needs at least 2")
+    if announced > 0 and frames < 0.9 * announced:
+        warnings.append(
+            f"{path.name} ends after {frames} of the {announced} frames its header announces"
+            " (a damaged or truncated file?)"
+        )
+    fps = opts.fps or file_fps
+    if not math.isfinite(fps):
+        raise InputError(f"{path} does not say its frame rate; pass --fps")
+    return samples, frames, fps, warnings
+
+
+def track_video(
+    path: str | os.PathLike[str],
+    opts: TrackOptions | None = None,
+    *,
+    progress: Callable[[int, int], object] | None = None,
+) -> TrackResult:
+    """Track the agents of a video; see the module doc. ``progress(done, total)`` is
+    called every 50 frames of the second pass. Raises InputError for unusable input."""
+    opts = opts or TrackOptions()
+    start = time.perf_counter()
+    path = check_video_file(path)
+    sidecar, record = read_sidecar(path)
+    samples, frames, fps, warnings = _first_pass(path, opts)
+    full_bg = bgm.median_background(samples)
+    cal, cal_warnings = calibrate(
+        full_bg.shape, full_bg, roi=opts.roi, arena=opts.arena, scale=opts.scale, sidecar=sidecar
+    )
+    warnings += cal_warnings
+    rows, cols = roi_slices(cal.rect, full_bg.shape)
+    model = learn_model(samples[:, rows, cols], full_bg[rows, cols], opts, path)
+    del samples
+    learnt = time.perf_counter()
+
+    linker = Linker(model.count, model.gate)
+    tracked = []
+    for f, frame in enumerate(iter_gray_frames(path, rows, cols)):
+        mask = bgm.agent_mask(frame, model.trigger, model.polarity)
+        tracked.append(linker.update(frame_positions(mask, model, linker.predict())))
+        if progress and f % 50 == 49:
+            progress(f + 1, frames)
+    if len(tracked) < 2:
+        raise InputError(f"cannot read {path}: the frames could not be decoded a second time")
+    pixels = np.stack(tracked) + np.array([cols.start, rows.start], dtype=np.float64)
+    elapsed = time.perf_counter() - start
+    return _result(path, pixels, fps, cal, model, record, opts, warnings, elapsed, learnt - start)
+
+
+def _result(path, pixels, fps, cal, model, record, opts, warnings, elapsed, first_s):
+    """Bridge the gaps, convert to metres, summarise: the TrackResult."""
+    detected = np.isfinite(pixels[..., 0])
+    bridged, runs, filled = bridge_gaps(pixels, opts.max_gap)
+    never = int((~detected.any(axis=0)).sum())
+    if never:
+        warnings.append(f"{never} of {model.count} agents were never found")
+    summary = {
+        "video": str(path),
+        "frames": int(pixels.shape[0]),
+        "fps": fps,
+        "agents": int(model.count),
+        "frames_all_detected": int(detected.all(axis=1).sum()),
+        "detection_rate": round(float(detected.mean()), 4),
+        "gaps_filled": runs,
+        "positions_filled": filled,
+        "positions_missing": int(np.isnan(bridged[..., 0]).sum()),
+        "agents_never_found": never,
+        **model.summary(),
+        "calibration": cal.to_dict(),
+        "seconds": round(elapsed, 3),
+        "first_pass_seconds": round(first_s, 3),
+        "frames_per_second": round(pixels.shape[0] / max(elapsed, 1e-9), 1),
+        "warnings": list(warnings),
+    }
+    tree, seed = record.get("tree"), record.get("seed")
+    traj = Trajectory(
+        positions=cal.to_metres(bridged),
+        dt=1.0 / fps,
+        arena=cal.arena,
+        tree=tree if isinstance(tree, str) else None,
+        seed=seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
+        scale=cal.scale,
+        meta={"source": "video", "path": str(path), "tracking": summary},
+    )
+    if opts.tick:
+        traj = resample(traj, opts.tick)
+    summary["output_frames"] = traj.frames
+    summary["output_dt"] = traj.dt
+    return TrackResult(traj, pixels, detected, cal, model, summary, warnings)

@@ -1,0 +1,202 @@
+"""Video files: checking, sequential reading, writing, and the calibration sidecar.
+
+Frames are read strictly in order with ``cv2.VideoCapture.read`` until it fails; the
+container's frame count is never trusted (it is often wrong or missing). All the other
+modules of this package work on arrays; this one is the only one that touches files.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import queue
+import threading
+from collections.abc import Iterator
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from swarmrules.errors import InputError
+from swarmrules.observation import atomic_write, detect_format
+from swarmrules.video.calibration import Calibration
+
+__all__ = [
+    "FOURCC_BY_SUFFIX",
+    "check_video_file",
+    "open_capture",
+    "read_samples",
+    "iter_gray_frames",
+    "open_writer",
+    "sidecar_path",
+    "read_sidecar",
+    "write_sidecar",
+]
+
+# Codecs every OpenCV wheel can write and ordinary players read.
+FOURCC_BY_SUFFIX = {".mp4": "mp4v", ".m4v": "mp4v", ".mov": "mp4v", ".avi": "MJPG", ".mkv": "mp4v"}
+SIDECAR_FORMAT = "swarmrules-video-calibration"
+_BACKEND = cv2.CAP_FFMPEG if cv2.videoio_registry.hasBackend(cv2.CAP_FFMPEG) else cv2.CAP_ANY
+_KIND_TEXT = {
+    "image": "an image, not a video",
+    "npz": "a NumPy archive (a trajectory file?), not a video",
+    "npy": "a NumPy array file, not a video",
+    "pickle": "a Python pickle, not a video",
+    "csv": "a text file, not a video",
+}
+
+
+def check_video_file(path: str | os.PathLike[str]) -> Path:
+    """Raise InputError unless ``path`` is a readable file that may be a video."""
+    path = Path(path)
+    kind = detect_format(path)  # raises for a missing file, a folder, no permission
+    if kind == "empty":
+        raise InputError(f"{path} is empty")
+    if kind in _KIND_TEXT:
+        raise InputError(f"{path} is {_KIND_TEXT[kind]}")
+    return path
+
+
+def open_capture(path: Path) -> tuple[cv2.VideoCapture, float]:
+    """An opened capture and its frame rate (NaN when the file does not say)."""
+    # FFmpeg reads every common container; OpenCV's fallback AVI reader prints parse
+    # errors of damaged files on stderr, so it is used only without FFmpeg.
+    cap = cv2.VideoCapture(str(path), _BACKEND)
+    if not cap.isOpened():
+        cap.release()
+        raise InputError(f"cannot read {path}: not a video OpenCV can decode (corrupt?)")
+    fps = float(cap.get(cv2.CAP_PROP_FPS) or "nan")
+    if not (math.isfinite(fps) and 0.0 < fps < 1e5):
+        fps = math.nan
+    return cap, fps
+
+
+def _gray(frame: np.ndarray) -> np.ndarray:
+    if frame.ndim == 2:
+        return frame
+    if frame.shape[2] == 1:
+        return frame[:, :, 0]
+    return cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+
+
+def read_samples(path: Path, max_samples: int) -> tuple[np.ndarray, int, float, int]:
+    """First pass over a video: evenly spaced grey frames, without knowing its length.
+
+    Keeps every ``stride``-th frame and doubles the stride (dropping every other kept
+    frame) whenever more than ``max_samples`` are held, so at the end between
+    max_samples/2 and max_samples frames spread over the whole video remain.
+    Returns (samples (k, h, w) uint8, frames read, fps or NaN, announced frame count).
+    """
+    cap, fps = open_capture(path)
+    announced = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+    kept: list[np.ndarray] = []
+    stride, n = 1, 0
+    try:
+        while True:
+            if n % stride == 0:
+                ok, frame = cap.read()
+                if not ok or frame is None:
+                    break
+                kept.append(_gray(frame).copy())
+                if len(kept) > max_samples:
+                    kept, stride = kept[::2], stride * 2
+            elif not cap.grab():  # decodes without the colour conversion
+                break
+            n += 1
+    finally:
+        cap.release()
+    if n == 0:
+        raise InputError(f"cannot read {path}: no frame could be decoded (corrupt file?)")
+    return np.stack(kept), n, fps, announced
+
+
+def _reader(path: Path, rows: slice, cols: slice, out: queue.Queue, stop: threading.Event):
+    cap = None
+    try:
+        cap, _ = open_capture(path)
+        while not stop.is_set():
+            ok, frame = cap.read()
+            if not ok or frame is None:
+                break
+            out.put(np.ascontiguousarray(_gray(frame)[rows, cols]))
+    except Exception as exc:  # handed to the consumer, which re-raises it
+        out.put(exc)
+    finally:
+        if cap is not None:
+            cap.release()
+        out.put(None)
+
+
+def iter_gray_frames(path: Path, rows: slice, cols: slice) -> Iterator[np.ndarray]:
+    """Second pass: every frame, grey, cropped to (rows, cols), in order.
+
+    Decoding runs in a thread (OpenCV releases the GIL), so it overlaps the detection
+    done by the consumer.
+    """
+    frames: queue.Queue = queue.Queue(maxsize=64)
+    stop = threading.Event()
+    thread = threading.Thread(target=_reader, args=(path, rows, cols, frames, stop), daemon=True)
+    thread.start()
+    try:
+        while True:
+            item = frames.get()
+            if item is None:
+                return
+            if isinstance(item, Exception):
+                raise item
+            yield item
+    finally:
+        stop.set()
+        while thread.is_alive():  # unblock a reader waiting on a full queue
+            with contextlib.suppress(queue.Empty):
+                frames.get(timeout=0.05)
+        thread.join()
+
+
+def open_writer(path: Path, final: Path, fourcc: str, fps: float, size: tuple[int, int]):
+    """A cv2.VideoWriter for ``path`` (a temporary file), checked to be open.
+
+    ``final`` is the name the user asked for, used in messages. size: (width, height).
+    """
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*fourcc), fps, size, True)
+    if not writer.isOpened():
+        writer.release()
+        raise InputError(
+            f"cannot write {final}: this OpenCV has no {fourcc!r} encoder for"
+            f" {final.suffix or 'files without an extension'} (try .mp4 or .avi)"
+        )
+    return writer
+
+
+def sidecar_path(video: str | os.PathLike[str]) -> Path:
+    """The calibration file that goes with a video: ``<video>.json`` (``a.mp4.json``)."""
+    video = Path(video)
+    return video.with_name(video.name + ".json")
+
+
+def write_sidecar(video: Path, calibration: Calibration, extra: dict) -> Path:
+    """Write the calibration (and provenance ``extra``) next to ``video``, atomically."""
+    record = {"format": SIDECAR_FORMAT, "version": 1, **calibration.to_dict(), **extra}
+    text = json.dumps(record, indent=2) + "\n"
+    return atomic_write(sidecar_path(video), lambda f: f.write(text.encode()))
+
+
+def read_sidecar(video: Path) -> tuple[Calibration | None, dict]:
+    """The calibration stored next to ``video`` by ``render``, or (None, {}) if none."""
+    path = sidecar_path(video)
+    if not path.is_file():
+        return None, {}
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+        if record.get("format") != SIDECAR_FORMAT:
+            return None, {}
+        origin = tuple(float(v) for v in record["origin_px"])
+        arena = tuple(float(v) for v in record["arena_m"])
+        scale = float(record["px_per_m"])
+        if len(origin) != 2 or len(arena) != 2 or not scale > 0 or min(arena) <= 0:
+            raise ValueError("bad values")
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(f"{path}: not a valid calibration file ({exc})") from None
+    return Calibration(origin, scale, arena, f"calibration file {path.name}"), record

@@ -1,0 +1,203 @@
+"""Alternatives on fresh seeds, the verdict and fidelity."""
+
+import json
+
+import numpy as np
+import pytest
+
+from swarmrules.errors import InputError
+from swarmrules.fitness import Normaliser
+from swarmrules.report import assess, equivalent_trees, motion_signature
+from swarmrules.report.confidence import (
+    GAP_FLOOR,
+    Alternative,
+    compare,
+    confidence_seeds,
+    fidelity,
+    search_normaliser,
+    verdict,
+)
+from swarmrules.search import Evaluator, prepare_observation
+from swarmrules.search.extract import _streams, build_evaluator
+from swarmrules.trees import all_trees, parse_tree
+
+from .conftest import small_case
+
+# --- same motion -------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("a", "b"),
+    [("NE NE NE", "NE NW SE"), ("C C C", "C NE SW"), ("R R R", "R A D"), ("A S", "A A S S")],
+)
+def test_same_motion_is_proportional_leaf_vectors(a, b):
+    assert motion_signature(parse_tree(a)) == motion_signature(parse_tree(b))
+
+
+@pytest.mark.parametrize(("a", "b"), [("A S", "A A S"), ("NE NW", "NE NE"), ("A R", "D R")])
+def test_different_motion(a, b):
+    assert motion_signature(parse_tree(a)) != motion_signature(parse_tree(b))
+
+
+def test_equivalent_trees_by_hand():
+    # NE plus a cancelling pair, or NE NE SW (= one NE): worked out by hand
+    found = [t.codes for t in equivalent_trees(parse_tree("NE NE NE"))]
+    assert found == ["A-D-NE", "NE-NE-SW", "NE-NW-SE"]  # canonical order
+    assert equivalent_trees(parse_tree("A S R")) == []
+
+
+@pytest.mark.parametrize("leaves", [1, 2, 3])
+def test_equivalent_trees_match_a_full_enumeration(leaves):
+    for tree in all_trees(leaves):
+        key = motion_signature(tree)
+        expected = [t for t in all_trees(leaves) if t != tree and motion_signature(t) == key]
+        assert equivalent_trees(tree) == expected, tree.codes
+
+
+def test_equivalent_trees_of_a_long_tree_are_quick():
+    found = equivalent_trees(parse_tree("C " * 12))
+    assert len(found) > 0 and all(len(t.leaves) == 12 for t in found)
+
+
+# --- comparison rule ---------------------------------------------------------------
+
+
+def test_compare_deterministic_gap_has_no_noise():
+    gap, se, noise, apart = compare(np.zeros(8), np.full(8, 0.5))
+    assert (gap, se, noise, apart) == (0.5, 0.0, 0.0, True)
+
+
+def test_compare_float_rounding_is_not_a_gap():
+    assert not compare(np.zeros(8), np.full(8, GAP_FLOOR / 10))[3]
+    assert not compare(np.ones(8), np.ones(8))[3]
+
+
+def test_compare_needs_two_standard_errors():
+    rng = np.random.default_rng(0)
+    base = rng.normal(size=16)
+    noise = rng.normal(size=16)
+    noise -= noise.mean()  # exact mean 0, sd ~1
+    sd = noise.std(ddof=1)
+    se = sd / 4
+    assert not compare(base, base + noise + 1.9 * se)[3]
+    assert compare(base, base + noise + 2.1 * se)[3]
+    assert not compare(base, base + noise - 3 * se)[3]  # better than the chosen: not apart
+
+
+def _alt(codes, scores, **kw):
+    return Alternative(parse_tree(codes), None, np.asarray(scores, float), **kw)
+
+
+def test_verdict_words():
+    chosen = _alt("A S R", [1.0, 1.1])
+    apart = _alt("A S S", [2.0, 2.1], gap=1.0, gap_se=0.01, distinguishable=True)
+    close = _alt("A R R", [1.0, 1.2], gap=0.05, gap_se=0.1, distinguishable=False)
+    assert verdict([chosen, apart], [])[0] == "unique"
+    text, why = verdict([chosen, apart, close], [])
+    assert text == (
+        "ambiguous between sequence(aggregation, separation, random) and "
+        "sequence(aggregation, random, random)"
+    )
+    assert "A-R-R scores within the noise between seeds" in why
+    better = _alt("S S R", [0.5, 0.6], gap=-0.5, gap_se=0.01, distinguishable=False)
+    text, why = verdict([chosen, better], [])
+    assert text.endswith("and sequence(separation, separation, random)")
+    assert "S-S-R scores better on fresh seeds" in why
+    text, why = verdict([chosen], [parse_tree("A S R R")])
+    assert text.startswith("ambiguous between") and "moves exactly like it" in why
+    assert verdict([chosen], [])[0] == "untested"
+
+
+# --- fidelity ------------------------------------------------------------------------
+
+
+def _series(rng, n, shift=0.0):
+    return rng.normal(size=(n, 20, 9)) + shift
+
+
+def test_fidelity_levels():
+    rng = np.random.default_rng(1)
+    norm = Normaliser(lo=np.zeros(9), scale=np.ones(9))
+    runs = _series(rng, 40)
+    assert fidelity(_series(rng, 1)[0], runs, norm).level == "faithful"
+    far = fidelity(_series(rng, 1, shift=1.0)[0], runs, norm)
+    assert far.level == "not faithful" and far.ratio > 1.1 and not far.good
+    same = np.repeat(runs[:1], 5, axis=0)
+    assert fidelity(runs[0], same, norm).level == "exact"
+    assert fidelity(runs[1], same, norm).level == "not exact"
+    assert fidelity(runs[1], same, norm).ratio is None
+    # identical long runs of large values: exactly no spread (no rounding from a Gram matrix)
+    big = np.repeat(rng.normal(size=(1, 101, 9)) * 30 + 100, 4, axis=0)
+    assert fidelity(big[0], big, norm).level == "exact"
+
+
+# --- against the search --------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "search", [{}, {"method": "exhaustive"}, {"protocol": "paper"}, {"score": "distance"}]
+)
+def test_rebuilt_normaliser_reproduces_the_search_fitness(search):
+    obs, result, _ = small_case("C R", **({"leaves": 2} | search))
+    prepared, _ = prepare_observation(obs, result.sim)
+    norm = search_normaliser(result, prepared)
+    rngs = _streams(result.search.seed, result.search.replicates)
+    ev = build_evaluator(prepared, result.search, result.sim, rngs)
+    fresh = Evaluator(ev.observed, ev.initial, ev.headings, ev.config, score=ev.score)
+    fresh.norm = norm
+    for tree, fit in result.ranking[:5]:
+        assert fresh([tree])[0] == fit
+
+
+def test_fresh_seeds_are_not_the_search_streams():
+    _, _, heads = _streams(0, 4)
+    search_first = heads[0].random(5)
+    fresh = np.random.default_rng(confidence_seeds(0, 3)[0]).random(5)
+    assert not np.array_equal(search_first, fresh)
+    # asking for more seed sets keeps the first ones
+    assert confidence_seeds(0, 2)[1].spawn_key == confidence_seeds(0, 5)[1].spawn_key
+
+
+def test_deterministic_target_is_unique_and_exact():
+    _, result, judged = small_case("A A S", method="exhaustive")
+    conf = judged.confidence
+    assert result.tree.canonical == parse_tree("A A S").canonical
+    assert conf.verdict == "unique" and conf.fidelity.level == "exact"
+    chosen = conf.alternatives[0]
+    assert chosen.mean == 0.0 and chosen.sd == 0.0  # no seed noise: deterministic
+    assert all(a.distinguishable for a in conf.alternatives[1:])
+
+
+def test_behaviourally_identical_trees_are_ambiguous():
+    # NW and SE cancel: sequence(NE, NW, SE) moves exactly like sequence(NE, NE, NE)
+    _, result, judged = small_case("NE NE NE", method="exhaustive")
+    text = judged.confidence.verdict
+    assert text.startswith("ambiguous between ")
+    for tree in ("north_east, north_east, north_east", "north_east, north_west, south_east"):
+        assert f"sequence({tree})" in text
+
+
+def test_stochastic_target(stochastic_case):
+    obs, result, judged = stochastic_case
+    conf = judged.confidence
+    assert result.tree.canonical == parse_tree(obs.tree).canonical
+    assert len(conf.alternatives) == 5 and conf.seeds == 8
+    chosen = conf.alternatives[0]
+    assert chosen.sd > 0  # `random`: the score varies between seed sets
+    # the search fitness is one more draw of the same distribution
+    assert abs(chosen.search_fitness - chosen.mean) < 4 * chosen.sd
+    assert judged.run_metrics.shape == (8 * 4, 31, 9)
+    assert judged.run_positions.shape == (31, 10, 2)
+    assert conf.fidelity.good
+
+
+def test_assessment_is_deterministic_and_json_ready(stochastic_case):
+    obs, result, judged = stochastic_case
+    again = assess(result, obs, seeds=8)
+    assert json.dumps(again.confidence.to_dict()) == json.dumps(judged.confidence.to_dict())
+
+
+def test_too_few_seeds_is_an_input_error(stochastic_case):
+    obs, result, _ = stochastic_case
+    with pytest.raises(InputError, match="at least 2"):
+        assess(result, obs, seeds=1)

@@ -1,0 +1,68 @@
+"""The video commands end to end: simulate --video, render, track, extract VIDEO."""
+
+import json
+
+import numpy as np
+
+from swarmrules.observation import read_trajectory
+
+
+def test_simulate_with_video_then_track(cli, tmp_path):
+    obs, video = tmp_path / "obs.npz", tmp_path / "obs.mp4"
+    code, out, err = cli(
+        "simulate",
+        "S R R",
+        "--agents",
+        12,
+        "--ticks",
+        12,
+        "-o",
+        obs,
+        "--video",
+        video,
+        "--noise",
+        4,
+    )
+    assert code == 0, err
+    assert obs.is_file() and video.is_file() and (tmp_path / "obs.mp4.json").is_file()
+    tracked = tmp_path / "tracked.csv"
+    code, out, err = cli("track", video, "--json", "-o", tracked)
+    assert code == 0, err
+    summary = json.loads(out)
+    assert summary["agents"] == 12 and summary["frames"] == 121
+    assert summary["frames_all_detected"] == 121 and summary["output"] == str(tracked)
+    back = read_trajectory(tracked, dt=0.1, arena=(8.0, 8.0))
+    assert back.agents == 12 and back.frames == 121
+
+
+def test_render_command(cli, tmp_path):
+    obs = tmp_path / "o.npz"
+    assert cli("simulate", "A R", "--agents", 6, "--ticks", 5, "-o", obs)[0] == 0
+    video = tmp_path / "o.avi"
+    code, out, err = cli("render", obs, "-o", video, "--fps", 4, "--margin", 10, "--json")
+    assert code == 0, err
+    info = json.loads(out)
+    assert info["frames"] == 21 and info["codec"] == "MJPG"
+    code, out, err = cli("track", video, "--tick", 1)
+    assert code == 0, err
+    assert "6 agents" in out and "every agent detected in 21 of 21 frames" in out
+
+
+def test_extract_from_video(cli, tmp_path):
+    obs, video = tmp_path / "obs.npz", tmp_path / "obs.mp4"
+    code, _, err = cli(
+        "simulate", "A NE R", "--ticks", 20, "--seed", 7, "-o", obs, "--video", video
+    )
+    assert code == 0, err
+    result = tmp_path / "result"
+    code, out, err = cli("extract", video, "--json", "-o", result, "--generations", 5)
+    assert code == 0, err
+    record = json.loads(out)  # exactly one JSON object on stdout
+    assert {"tree", "leaves", "fitness", "evaluations", "seconds", "tracking"} <= set(record)
+    assert record["tracking"]["agents"] == 20
+    assert "tracked" in err  # the tracking summary goes to stderr
+    tracked = read_trajectory(result / "tracked.npz")
+    truth = read_trajectory(obs)
+    assert tracked.dt == 0.1 and tracked.frames == 201
+    com = tracked.positions[::10].mean(axis=1) - truth.positions.mean(axis=1)
+    assert np.linalg.norm(com, axis=1).max() < 0.02  # the centre of mass, identity-free
