@@ -54,9 +54,11 @@ def one_target(index: int, target, folder: Path, args) -> dict:
         "noisy trajectory": dataclasses.replace(traj, positions=traj.positions + noise),
         "video": tracked.trajectory,
     }
-    search = SearchConfig(protocol=args.protocol)
+    exact_start = SearchConfig(protocol=args.protocol)
+    measured_start = dataclasses.replace(exact_start, start_noise=args.start_noise)
     row = {"target": target.text}
     for kind, obs in inputs.items():
+        search = exact_start if kind == "trajectory" else measured_start
         tree = extract(obs, search, sim).tree
         row[f"from {kind}"] = tree.text
         row[f"exact {kind}"] = multiset_exact(tree, target)
@@ -75,6 +77,12 @@ def main() -> None:
     parser.add_argument("--frames-per-tick", type=float, default=10.0)
     parser.add_argument("--protocol", choices=("observed", "paper"), default="observed")
     parser.add_argument("--jitter", type=float, default=0.001, help="control noise, metres")
+    parser.add_argument(
+        "--start-noise",
+        type=float,
+        default=0.005,
+        help="start noise (m) of the search for the measured inputs (noisy file, video)",
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
 

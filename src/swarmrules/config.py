@@ -74,9 +74,11 @@ class SearchConfig:
     protocol: str = "observed"  # or "paper"
     score: str = "energy"  # or "distance" (the paper's)
     replicates: int = 4  # runs of a stochastic tree; the paper: 1
+    start_noise: float = 0.0  # sd (m) of the observed start's measurement error
     seed: int = 0
 
     def __post_init__(self) -> None:
+        _check("start_noise", self.start_noise, 0.0, 10.0)
         _check("leaves", self.leaves, 1, 12)
         _check("population", self.population, 2, 100_000)
         _check("generations", self.generations, 1, 100_000)

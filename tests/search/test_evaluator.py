@@ -92,3 +92,14 @@ def test_ranking_is_sorted_and_starts_with_the_result():
     assert fits == sorted(fits) and len(res.ranking) == 45
     assert res.ranking[0][0] == res.tree
     assert isinstance(res.tree, Tree)
+
+
+def test_start_noise_makes_every_tree_stochastic_and_stays_deterministic():
+    obs = observe(parse_tree("A NE"), CFG, seed=1)
+    search = SearchConfig(leaves=2, method="exhaustive", start_noise=0.01, seed=2)
+    a, b = extract(obs, search), extract(obs, search)
+    assert a.fitness == b.fitness and a.ranking == b.ranking
+    assert a.runs == 4 * a.evaluations  # deterministic trees get 4 noisy starts too
+    exact = extract(obs, SearchConfig(leaves=2, method="exhaustive", seed=2))
+    assert exact.runs < 4 * exact.evaluations
+    assert dict(a.ranking)[parse_tree("A NE")] > 0.0  # no exact replay from a noisy start

@@ -6,7 +6,15 @@ import argparse
 import math
 import sys
 
-__all__ = ["Parser", "positive_int", "nonneg_int", "positive_float", "seed_int", "unit_float"]
+__all__ = [
+    "Parser",
+    "positive_int",
+    "nonneg_int",
+    "positive_float",
+    "nonneg_float",
+    "seed_int",
+    "unit_float",
+]
 
 
 class Parser(argparse.ArgumentParser):
@@ -39,6 +47,10 @@ def seed_int(text: str) -> int:
 
 def positive_float(text: str) -> float:
     return _number(float, text, lambda v: math.isfinite(v) and v > 0, "a positive number")
+
+
+def nonneg_float(text: str) -> float:
+    return _number(float, text, lambda v: math.isfinite(v) and v >= 0, "a number >= 0")
 
 
 def unit_float(text: str) -> float:

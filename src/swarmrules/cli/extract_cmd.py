@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 from swarmrules import __version__
-from swarmrules.cli.args import nonneg_int, positive_int, seed_int, unit_float
+from swarmrules.cli.args import nonneg_float, nonneg_int, positive_int, seed_int, unit_float
 from swarmrules.cli.common import (
     add_input_options,
     add_sim_options,
@@ -62,6 +62,14 @@ def add_parser(sub) -> None:
     )
     g.add_argument("--search", choices=("ga", "exhaustive"), default="ga")
     g.add_argument(
+        "--start-noise",
+        type=nonneg_float,
+        default=None,
+        metavar="M",
+        help="measurement error (m) of the observed first frame: each replicate starts "
+        "from a draw around it (default 0 for trajectory files, 0.005 for video)",
+    )
+    g.add_argument(
         "--score",
         choices=("energy", "distance"),
         default="energy",
@@ -96,8 +104,15 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
-def search_config(args: argparse.Namespace) -> SearchConfig:
+VIDEO_START_NOISE = 0.005  # m: about the tracker's 95th-percentile error on degraded video
+
+
+def search_config(args: argparse.Namespace, *, video: bool = False) -> SearchConfig:
+    start_noise = args.start_noise
+    if start_noise is None:
+        start_noise = VIDEO_START_NOISE if video else 0.0
     return SearchConfig(
+        start_noise=start_noise,
         leaves=args.leaves,
         population=args.population,
         generations=args.generations,
@@ -115,10 +130,11 @@ def search_config(args: argparse.Namespace) -> SearchConfig:
 
 
 def run(args: argparse.Namespace) -> int:
-    search, sim = search_config(args), sim_config(args)
+    video = Path(args.input).is_file() and detect_format(args.input) == "video"
+    search, sim = search_config(args, video=video), sim_config(args)
     out = output_dir(args.output) if args.output else None
     tracking = None
-    if Path(args.input).is_file() and detect_format(args.input) == "video":
+    if video:
         # a video: track it first (every frame; extract resamples onto the tick itself)
         tracked = run_tracker(args.input, track_options(args))
         traj, tracking = tracked.trajectory, tracked.summary

@@ -77,7 +77,13 @@ def _streams(seed: int, replicates: int) -> tuple[np.random.Generator, ...]:
 
 def build_evaluator(obs: Trajectory, search: SearchConfig, sim: SimConfig, rngs) -> Evaluator:
     _, init_rng, head_rngs = rngs
-    if search.protocol == "observed":
+    if search.protocol == "observed" and search.start_noise > 0:
+        # the first frame is a measurement: each replicate starts from a draw around it
+        first = obs.positions[0]
+        initial = np.stack(
+            [first + r.normal(0.0, search.start_noise, first.shape) for r in init_rng.spawn(len(head_rngs))]
+        )
+    elif search.protocol == "observed":
         initial = np.ascontiguousarray(obs.positions[:1], dtype=np.float64)
     else:  # one fresh start per replicate: the start is part of what is random
         initial = np.stack(
