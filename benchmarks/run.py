@@ -18,6 +18,9 @@ import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
+# the speed benchmarks; the accuracy studies (bench_video_extraction.py, bench_verdict.py)
+# take minutes and are run by hand, see the README
+SPEED_SCRIPTS = ("bench_tracking.py", "bench_paper.py")
 
 THROUGHPUT = """
 import json, time, numpy as np
@@ -96,9 +99,9 @@ def main() -> None:
     print(f"{'benchmark':<{width}}  {'measured':<28}  target")
     for name, value, target in rows:
         print(f"{name:<{width}}  {value:<28}  {target}")
-    for extra in sorted(HERE.glob("bench_*.py")):
-        print(f"\n# {extra.name}")
-        subprocess.run([sys.executable, str(extra)], check=False)
+    for extra in SPEED_SCRIPTS:
+        print(f"\n# {extra}", flush=True)
+        subprocess.run([sys.executable, str(HERE / extra)], check=False)
 
 
 if __name__ == "__main__":

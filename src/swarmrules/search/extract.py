@@ -81,7 +81,10 @@ def build_evaluator(obs: Trajectory, search: SearchConfig, sim: SimConfig, rngs)
         # the first frame is a measurement: each replicate starts from a draw around it
         first = obs.positions[0]
         initial = np.stack(
-            [first + r.normal(0.0, search.start_noise, first.shape) for r in init_rng.spawn(len(head_rngs))]
+            [
+                first + r.normal(0.0, search.start_noise, first.shape)
+                for r in init_rng.spawn(len(head_rngs))
+            ]
         )
     elif search.protocol == "observed":
         initial = np.ascontiguousarray(obs.positions[:1], dtype=np.float64)

@@ -8,6 +8,7 @@ works on a whole generation at once.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -64,6 +65,7 @@ class GeneticAlgorithm:
         self.generation = 1
         self.history: list[dict] = []
         self.seen = {tuple(sorted(row)) for row in self.population.tolist()}
+        self.space = math.comb(config.leaves + N_ACTIONS - 1, config.leaves)  # trees of L leaves
         self._told = False
 
     @property
@@ -117,6 +119,8 @@ class GeneticAlgorithm:
 
         With a fitness cache a repeat costs nothing but wastes a slot of the
         population; spending it on an unseen tree keeps the search exploring."""
+        if len(self.seen) >= self.space:
+            return children  # every tree has been seen: nothing new to find
         for child in children:
             for _ in range(tries):
                 if tuple(sorted(child.tolist())) not in self.seen:
