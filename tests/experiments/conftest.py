@@ -5,7 +5,6 @@ from pathlib import Path
 
 import pytest
 
-from swarmrules.cli.main import main
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.experiments.targets import BenchmarkConfig
 
@@ -23,21 +22,6 @@ def _small_config(targets: int = 5, **search) -> BenchmarkConfig:
 
 
 _SMALL_CLI = ["--agents", 8, "--ticks", 20, "--population", 10, "--generations", 3, "--seed", 11]
-
-
-@pytest.fixture
-def cli(capsys):
-    """Run the CLI in-process: (exit status, stdout, stderr)."""
-
-    def run(*argv):
-        try:
-            code = main([str(a) for a in argv])
-        except SystemExit as exc:
-            code = exc.code
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return run
 
 
 def _folder_state(root: Path) -> dict[str, bytes]:

@@ -2,26 +2,10 @@
 
 import pytest
 
-from swarmrules.cli.main import main
 from swarmrules.config import SimConfig
 from swarmrules.observation import Trajectory
 from swarmrules.synthetic import observe
 from swarmrules.trees import parse_tree
-
-
-@pytest.fixture
-def cli(capsys):
-    """Run the CLI in-process: (exit status, stdout, stderr)."""
-
-    def run(*argv):
-        try:
-            code = main([str(a) for a in argv])
-        except SystemExit as exc:  # argparse exits for usage errors and --help
-            code = exc.code
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return run
 
 
 def _assert_one_error(code, err, *, match=""):

@@ -1,3 +1,5 @@
+"""Fixtures shared by every test folder."""
+
 import pytest
 
 from swarmrules.cli.main import main
