@@ -8,11 +8,15 @@ import json
 import threading
 
 from swarmrules.cli.args import positive_int, seed_int
-from swarmrules.cli.common import add_sim_options, progress_bar, sim_config
+from swarmrules.cli.common import (
+    add_search_options,
+    add_sim_options,
+    progress_bar,
+    search_options,
+    sim_config,
+)
 from swarmrules.config import SearchConfig
 from swarmrules.errors import InputError
-
-DEFAULT_REPLICATES = {"energy": 4, "distance": 1}  # ours; the paper's (one run per tree)
 
 
 def add_parser(sub) -> None:
@@ -35,29 +39,7 @@ def add_parser(sub) -> None:
         default="trajectory",
         help="observe the simulated trajectory, or a video of it tracked back",
     )
-    g = p.add_argument_group("search (defaults: the paper's GA)")
-    g.add_argument("--leaves", type=positive_int, default=3, help="leaves per tree (default 3)")
-    g.add_argument("--search", choices=("ga", "exhaustive"), default="ga")
-    g.add_argument("--protocol", choices=("observed", "paper"), default="observed")
-    g.add_argument(
-        "--score",
-        choices=("energy", "distance"),
-        default="energy",
-        help="energy score (ours, default) or the paper's distance",
-    )
-    g.add_argument(
-        "--replicates",
-        type=positive_int,
-        help="runs per stochastic tree (default 4 for energy, 1 for distance)",
-    )
-    g.add_argument(
-        "--no-novelty",
-        dest="novelty",
-        action="store_false",
-        help="the paper's GA: children may repeat trees already evaluated",
-    )
-    g.add_argument("--population", type=positive_int, default=50)
-    g.add_argument("--generations", type=positive_int, default=30)
+    add_search_options(p)
     r = p.add_argument_group("where to run").add_mutually_exclusive_group()
     r.add_argument("--workers", type=positive_int, help="local processes (default: one per core)")
     r.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
@@ -69,16 +51,7 @@ def add_parser(sub) -> None:
 def benchmark_config(args: argparse.Namespace):
     from swarmrules.experiments.targets import BenchmarkConfig
 
-    search = SearchConfig(
-        leaves=args.leaves,
-        population=args.population,
-        generations=args.generations,
-        method=args.search,
-        novelty=args.novelty,
-        protocol=args.protocol,
-        score=args.score,
-        replicates=args.replicates or DEFAULT_REPLICATES[args.score],
-    )
+    search = SearchConfig(**search_options(args))
     return BenchmarkConfig(
         targets=args.targets,
         seed=args.seed,

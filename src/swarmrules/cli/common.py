@@ -16,7 +16,9 @@ from swarmrules.observation import Trajectory, atomic_write, read_trajectory
 
 __all__ = [
     "add_input_options",
+    "add_search_options",
     "add_sim_options",
+    "search_options",
     "load_trajectory",
     "sim_config",
     "write_json",
@@ -57,6 +59,56 @@ def add_sim_options(p: argparse.ArgumentParser, *, world: bool = True) -> None:
     g.add_argument("--sensing", type=positive_float, default=0.5, help="edge-to-edge sensing (m)")
     g.add_argument("--speed", type=positive_float, default=1.0, help="speed (m/s)")
     g.add_argument("--tick", type=positive_float, default=1.0, help="model tick (s)")
+
+
+DEFAULT_REPLICATES = {"energy": 4, "distance": 1}  # ours; the paper's (one run per tree)
+
+
+def add_search_options(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
+    """The search options `extract` and `benchmark` share; returns the group."""
+    g = p.add_argument_group("search (defaults: the paper's GA)")
+    g.add_argument("--leaves", type=positive_int, default=3, help="leaves per tree (default 3)")
+    g.add_argument("--population", type=positive_int, default=50)
+    g.add_argument("--generations", type=positive_int, default=30)
+    g.add_argument("--search", choices=("ga", "exhaustive"), default="ga")
+    g.add_argument(
+        "--protocol",
+        choices=("observed", "paper"),
+        default="observed",
+        help="candidates start from the observed first frame or from random ones",
+    )
+    g.add_argument(
+        "--score",
+        choices=("energy", "distance"),
+        default="energy",
+        help="energy score (ours, default) or the paper's plain distance",
+    )
+    g.add_argument(
+        "--replicates",
+        type=positive_int,
+        help="runs of each stochastic tree (default 4 for energy, 1 for distance)",
+    )
+    g.add_argument(
+        "--no-novelty",
+        dest="novelty",
+        action="store_false",
+        help="the paper's GA: children may repeat trees already evaluated",
+    )
+    return g
+
+
+def search_options(args: argparse.Namespace) -> dict:
+    """SearchConfig keywords of the shared search options."""
+    return {
+        "leaves": args.leaves,
+        "population": args.population,
+        "generations": args.generations,
+        "method": args.search,
+        "protocol": args.protocol,
+        "score": args.score,
+        "replicates": args.replicates or DEFAULT_REPLICATES[args.score],
+        "novelty": args.novelty,
+    }
 
 
 def sim_config(args: argparse.Namespace) -> SimConfig:

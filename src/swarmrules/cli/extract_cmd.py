@@ -12,10 +12,12 @@ from swarmrules import __version__
 from swarmrules.cli.args import nonneg_float, nonneg_int, positive_int, seed_int, unit_float
 from swarmrules.cli.common import (
     add_input_options,
+    add_search_options,
     add_sim_options,
     load_trajectory,
     output_dir,
     progress_bar,
+    search_options,
     sim_config,
     warn,
     write_json,
@@ -39,28 +41,12 @@ def add_parser(sub) -> None:
         "-o", "--output", help="output folder (result.json, observation.npz, tracked.npz)"
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
-    g = p.add_argument_group("search (defaults: the paper's GA)")
-    g.add_argument("--leaves", type=positive_int, default=3, help="leaves per tree (default 3)")
-    g.add_argument("--population", type=positive_int, default=50)
-    g.add_argument("--generations", type=positive_int, default=30)
+    g = add_search_options(p)
     g.add_argument("--elitism", type=nonneg_int, default=3)
     g.add_argument("--tournament", type=positive_int, default=3)
     g.add_argument("--crossover", type=unit_float, default=0.5)
     g.add_argument("--mutation", type=unit_float, default=0.3)
-    g.add_argument(
-        "--no-novelty",
-        dest="novelty",
-        action="store_false",
-        help="the paper's GA: children may repeat trees already evaluated",
-    )
     g.add_argument("--seed", type=seed_int, default=0, help="search seed (default 0)")
-    g.add_argument(
-        "--protocol",
-        choices=("observed", "paper"),
-        default="observed",
-        help="candidates start from the observed first frame or from random ones",
-    )
-    g.add_argument("--search", choices=("ga", "exhaustive"), default="ga")
     g.add_argument(
         "--start-noise",
         type=nonneg_float,
@@ -68,18 +54,6 @@ def add_parser(sub) -> None:
         metavar="M",
         help="measurement error (m) of the observed first frame: each replicate starts "
         "from a draw around it (default 0 for trajectory files, 0.005 for video)",
-    )
-    g.add_argument(
-        "--score",
-        choices=("energy", "distance"),
-        default="energy",
-        help="energy score (default) or the paper's plain distance",
-    )
-    g.add_argument(
-        "--replicates",
-        type=positive_int,
-        default=4,
-        help="runs of each stochastic tree (default 4; the paper: 1)",
     )
     g.add_argument("--top", type=positive_int, default=5, help="alternatives to show")
     r = p.add_argument_group("report and confidence")
@@ -112,19 +86,12 @@ def search_config(args: argparse.Namespace, *, video: bool = False) -> SearchCon
     if start_noise is None:
         start_noise = VIDEO_START_NOISE if video else 0.0
     return SearchConfig(
+        **search_options(args),
         start_noise=start_noise,
-        leaves=args.leaves,
-        population=args.population,
-        generations=args.generations,
         elitism=args.elitism,
         tournament=args.tournament,
         crossover=args.crossover,
         mutation=args.mutation,
-        novelty=args.novelty,
-        method=args.search,
-        protocol=args.protocol,
-        score=args.score,
-        replicates=args.replicates,
         seed=args.seed,
     )
 
