@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import argparse
 import json
+from typing import TYPE_CHECKING
 
 from swarmrules.cli.args import nonneg_int, positive_float, positive_int, seed_int
 from swarmrules.cli.common import progress_bar
 from swarmrules.config import SimConfig
 from swarmrules.errors import InputError
 from swarmrules.observation import read_trajectory
-from swarmrules.video.render import RenderOptions, check_output, render_video
+
+if TYPE_CHECKING:  # the video package imports OpenCV: only when used
+    from swarmrules.video.render import RenderOptions
 
 __all__ = ["add_parser", "add_render_options", "render_options", "run"]
 
@@ -69,6 +72,8 @@ def add_render_options(p: argparse.ArgumentParser, *, standalone: bool) -> None:
 
 
 def render_options(args: argparse.Namespace, *, radius: float, seed: int) -> RenderOptions:
+    from swarmrules.video.render import RenderOptions
+
     return RenderOptions(
         px_per_m=args.px_per_m,
         margin=args.margin,
@@ -108,6 +113,8 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from swarmrules.video.render import check_output
+
     traj = read_trajectory(
         args.input,
         dt=args.dt,
@@ -124,6 +131,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def write_video(traj, output: str, opts: RenderOptions) -> dict:
+    from swarmrules.video.render import render_video
+
     """Render with a progress bar (on a terminal only)."""
     fps = opts.fps or 10.0 / traj.dt
     total = int(traj.duration * fps + 1e-9) + 1

@@ -11,7 +11,6 @@ from swarmrules.cli.render_cmd import add_render_options, render_options, report
 from swarmrules.observation import write_trajectory
 from swarmrules.synthetic import observe
 from swarmrules.trees import parse_tree
-from swarmrules.video.render import check_output
 
 
 def add_parser(sub) -> None:
@@ -32,6 +31,8 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from swarmrules.video.render import check_output
+
     tree = parse_tree(args.tree)
     config = sim_config(args)
     video = render_options(args, radius=config.radius, seed=args.seed) if args.video else None

@@ -6,12 +6,15 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from swarmrules.cli.args import nonneg_int, positive_float, positive_int
 from swarmrules.cli.common import progress_bar, warn
 from swarmrules.errors import InputError
 from swarmrules.observation import write_csv_long, write_trajectory
-from swarmrules.video.track import TrackOptions, TrackResult, track_video
+
+if TYPE_CHECKING:  # the video package imports OpenCV: only when used
+    from swarmrules.video.track import TrackOptions, TrackResult
 
 __all__ = ["add_parser", "add_track_options", "track_options", "run_tracker", "summary_lines"]
 
@@ -76,6 +79,8 @@ def add_track_options(p: argparse.ArgumentParser) -> None:
 
 
 def track_options(args: argparse.Namespace, *, tick: float | None = None) -> TrackOptions:
+    from swarmrules.video.track import TrackOptions
+
     fps = getattr(args, "fps", None)
     dt = getattr(args, "dt", None)
     if fps is None and dt is not None:
@@ -98,6 +103,8 @@ def track_options(args: argparse.Namespace, *, tick: float | None = None) -> Tra
 
 
 def run_tracker(video: str, opts: TrackOptions) -> TrackResult:
+    from swarmrules.video.track import track_video
+
     """Track with a progress bar (on a terminal only); print the warnings."""
     with progress_bar(0, "track") as bar:
 
