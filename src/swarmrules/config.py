@@ -30,8 +30,10 @@ class SimConfig:
     tick: float = 1.0
     ticks: int = 100
     perception_range: float = math.inf  # centre distance seen by A, D, C
+    # relaxation only repairs a given start that overlaps or lies outside the walls;
+    # ticks move agents without overlap (docs/model.md, Collisions)
     relax_passes: int = 50
-    overlap_tolerance: float = 0.01  # relaxation stops once every overlap is below this
+    overlap_tolerance: float = 0.01
 
     def __post_init__(self) -> None:
         w, h = self.arena

@@ -14,7 +14,6 @@ from swarmrules.report.confidence import (
     compare,
     confidence_seeds,
     fidelity,
-    search_normaliser,
     verdict,
 )
 from swarmrules.search import Evaluator, prepare_observation
@@ -137,10 +136,10 @@ def test_fidelity_levels():
 @pytest.mark.parametrize(
     "search", [{}, {"method": "exhaustive"}, {"protocol": "paper"}, {"score": "distance"}]
 )
-def test_rebuilt_normaliser_reproduces_the_search_fitness(search):
+def test_search_normaliser_reproduces_the_search_fitness(search):
     obs, result, _ = small_case("C R", **({"leaves": 2} | search))
     prepared, _ = prepare_observation(obs, result.sim)
-    norm = search_normaliser(result, prepared)
+    norm = result.normaliser
     rngs = _streams(result.search.seed, result.search.replicates)
     ev = build_evaluator(prepared, result.search, result.sim, rngs)
     fresh = Evaluator(ev.observed, ev.initial, ev.headings, ev.config, score=ev.score)

@@ -20,6 +20,7 @@ __all__ = [
     "add_sim_options",
     "search_options",
     "load_trajectory",
+    "output_dir",
     "sim_config",
     "write_json",
     "progress_bar",

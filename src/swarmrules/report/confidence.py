@@ -55,7 +55,6 @@ __all__ = [
     "fresh_inputs",
     "motion_signature",
     "replicate_scores",
-    "search_normaliser",
     "verdict",
 ]
 
@@ -176,12 +175,6 @@ def fresh_inputs(
         starts = [np.random.default_rng(s) for s in init_seq.spawn(replicates)]
         initial = np.stack([random_initial_positions(r, sim.agents, sim) for r in starts])
     return initial, heads
-
-
-def search_normaliser(result: ExtractionResult, obs: Trajectory) -> Normaliser:
-    """The normaliser the search fixed on its first batch, so fresh scores are comparable
-    with the search's fitness."""
-    return result.normaliser
 
 
 def replicate_scores(
@@ -308,7 +301,7 @@ def assess(
     obs, _ = prepare_observation(traj, result.sim)
     sim, search = result.sim, result.search
     observed = compute_metrics(obs.positions, sensing_distance=sim.sensing_distance)
-    norm = search_normaliser(result, obs)
+    norm = result.normaliser  # fixed by the search: fresh scores are comparable
     inputs = [
         fresh_inputs(obs, search.protocol, search.replicates, sim, s)
         for s in confidence_seeds(search.seed if seed is None else seed, seeds)

@@ -103,11 +103,12 @@ def extract(
     sim: SimConfig | None = None,
     progress=None,
 ) -> ExtractionResult:
-    """Search for the tree that reproduces `obs` (already cleaned and on the model tick
-    unless it is raw: it is prepared here either way)."""
+    """Search for the tree that reproduces `obs`; it is cleaned and resampled onto the
+    model's tick first (a no-op for a trajectory that already is)."""
     start = time.perf_counter()
-    obs, warnings = prepare_observation(obs, sim or SimConfig())
-    sim = candidate_config(obs, sim or SimConfig())
+    sim = sim or SimConfig()
+    obs, warnings = prepare_observation(obs, sim)
+    sim = candidate_config(obs, sim)
     rngs = _streams(search.seed, search.replicates)
     evaluator = build_evaluator(obs, search, sim, rngs)
     if search.method == "exhaustive":
