@@ -5,10 +5,12 @@
 Not a test. For each of 20 random 3-leaf target trees (``random_trees(seed, 20, 3)``,
 the paper's rule: no cancelling pair) a swarm is simulated with the defaults of SPEC §2
 (seed = the target's index), written as a trajectory file, and rendered at 10 frames per
-tick. The controller is then extracted with ``SearchConfig()`` (GA, paper defaults,
-``observed`` protocol, search seed 0): from the trajectory file, and from the video
-(tracked without options, then resampled onto the tick by ``extract``). The figure is
-the exact-multiset recovery rate of each; the acceptance is video >= trajectory - 1.
+tick. The controller is then extracted with the GA (paper defaults, ``observed``
+protocol, search seed 0): from the trajectory file with ``SearchConfig()``, as
+``extract FILE`` does, and from the video (tracked without options, then resampled onto
+the tick) with the start noise and replicates ``extract VIDEO`` uses (2 mm, 16 runs per
+tree; docs/model.md, "A measured start"). The figure is the exact-multiset recovery
+rate of each; the acceptance is video >= trajectory - 1.
 
 A control column extracts from the trajectory file with Gaussian noise of ``--jitter``
 metres (default 1 mm, about the tracker's error) added to every position: under the
@@ -54,8 +56,10 @@ def one_target(index: int, target, folder: Path, args) -> dict:
         "noisy trajectory": dataclasses.replace(traj, positions=traj.positions + noise),
         "video": tracked.trajectory,
     }
-    exact_start = SearchConfig(protocol=args.protocol)
-    measured_start = dataclasses.replace(exact_start, start_noise=args.start_noise)
+    exact_start = SearchConfig(protocol=args.protocol, seed=args.search_seed)
+    measured_start = dataclasses.replace(
+        exact_start, start_noise=args.start_noise, replicates=args.replicates
+    )
     row = {"target": target.text}
     for kind, obs in inputs.items():
         search = exact_start if kind == "trajectory" else measured_start
@@ -71,6 +75,8 @@ def one_target(index: int, target, folder: Path, args) -> dict:
 
 
 def main() -> None:
+    from swarmrules.config import MEASURED_START_REPLICATES, VIDEO_START_NOISE
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--targets", type=int, default=20)
     parser.add_argument("--seed", type=int, default=1, help="seed of the target trees")
@@ -80,9 +86,17 @@ def main() -> None:
     parser.add_argument(
         "--start-noise",
         type=float,
-        default=0.005,
-        help="start noise (m) of the search for the measured inputs (noisy file, video)",
+        default=VIDEO_START_NOISE,
+        help="start noise (m) of the search for the measured inputs (noisy file, video);"
+        " default: extract's for video",
     )
+    parser.add_argument(
+        "--replicates",
+        type=int,
+        default=MEASURED_START_REPLICATES,
+        help="runs per tree for the measured inputs; default: extract's for video",
+    )
+    parser.add_argument("--search-seed", type=int, default=0)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
 

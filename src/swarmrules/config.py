@@ -60,6 +60,20 @@ class SimConfig:
         return self.sensing + 2 * self.radius
 
 
+VIDEO_START_NOISE = 0.002  # m: about the tracker's mean error on clean rendered video
+MEASURED_START_REPLICATES = 16  # runs per tree when the start is a measurement
+
+
+def default_replicates(score: str, start_noise: float = 0.0, protocol: str = "observed") -> int:
+    """Runs per tree when none are asked for (docs/model.md, "A measured start"): one
+    for the paper's distance; for the energy score 4, or 16 when the candidates start
+    from a measured first frame (observed protocol, start noise > 0)."""
+    if score == "distance":
+        return 1
+    measured = protocol == "observed" and start_noise > 0
+    return MEASURED_START_REPLICATES if measured else 4
+
+
 @dataclass(frozen=True, kw_only=True)
 class SearchConfig:
     """The search (SPEC §5): GA defaults are the paper's Table 1."""

@@ -57,6 +57,24 @@ def test_extract_json_contract_and_output_folder(cli, small_obs, tmp_path):
     assert (out_dir / "observation.npz").exists()
 
 
+@pytest.mark.parametrize(
+    "extra, noise, runs",
+    [
+        ((), 0.0, 4),  # an exact start: deterministic trees replay once
+        (("--start-noise", "0.01"), 0.01, 16),  # a measured start: every tree 16 runs
+        (("--start-noise", "0.01", "--protocol", "paper"), 0.01, 4),  # start not used
+        (("--start-noise", "0.01", "--replicates", "6"), 0.01, 6),
+        (("--score", "distance"), 0.0, 1),
+    ],
+)
+def test_extract_replicates_follow_the_start(cli, small_obs, extra, noise, runs):
+    args = ("extract", small_obs, "--json", "--search", "exhaustive", "--leaves", 1)
+    code, out, err = cli(*args, "--no-report", *extra)
+    assert code == 0, err
+    search = json.loads(out)["search"]
+    assert search["start_noise"] == noise and search["replicates"] == runs
+
+
 def test_extract_text_output_names_true_and_extracted(cli, small_obs):
     code, out, _ = cli("extract", small_obs, "--search", "exhaustive")
     assert code == 0

@@ -1,5 +1,6 @@
 """Alternatives on fresh seeds, the verdict and fidelity."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -14,6 +15,7 @@ from swarmrules.report.confidence import (
     compare,
     confidence_seeds,
     fidelity,
+    fresh_inputs,
     verdict,
 )
 from swarmrules.search import Evaluator, prepare_observation
@@ -146,6 +148,22 @@ def test_search_normaliser_reproduces_the_search_fitness(search):
     fresh.norm = norm
     for tree, fit in result.ranking[:5]:
         assert fresh([tree])[0] == fit
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.01])
+def test_fresh_starts_are_drawn_like_the_search_starts(noise):
+    obs, result, _ = small_case("C R", leaves=2)
+    search = dataclasses.replace(result.search, start_noise=noise, replicates=3)
+    prepared, _ = prepare_observation(obs, result.sim)
+    first = prepared.positions[0]
+    sets = [fresh_inputs(prepared, search, result.sim, s) for s in confidence_seeds(0, 2)]
+    for initial, heads in sets:
+        assert heads.shape[0] == 3
+        assert initial.shape == ((3,) if noise else (1,)) + first.shape
+        off = (initial - first).ravel()
+        assert off.std() == pytest.approx(noise, rel=0.3, abs=1e-15)
+    # a measured start: each seed set draws its own starts
+    assert np.array_equal(sets[0][0], sets[1][0]) == (noise == 0)
 
 
 def test_fresh_seeds_are_not_the_search_streams():

@@ -60,6 +60,8 @@ def test_extract_from_video(cli, tmp_path):
     record = json.loads(out)  # exactly one JSON object on stdout
     assert {"tree", "leaves", "fitness", "evaluations", "seconds", "tracking"} <= set(record)
     assert record["tracking"]["agents"] == 20
+    # the first frame is a measurement: 2 mm start noise, 16 runs per tree
+    assert record["search"]["start_noise"] == 0.002 and record["search"]["replicates"] == 16
     assert "tracked" in err  # the tracking summary goes to stderr
     tracked = read_trajectory(result / "tracked.npz")
     truth = read_trajectory(obs)

@@ -10,7 +10,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from swarmrules.cli.args import positive_float, positive_int
-from swarmrules.config import SimConfig
+from swarmrules.config import SimConfig, default_replicates
 from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory, atomic_write, read_trajectory
 
@@ -62,9 +62,6 @@ def add_sim_options(p: argparse.ArgumentParser, *, world: bool = True) -> None:
     g.add_argument("--tick", type=positive_float, default=1.0, help="model tick (s)")
 
 
-DEFAULT_REPLICATES = {"energy": 4, "distance": 1}  # ours; the paper's (one run per tree)
-
-
 def add_search_options(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
     """The search options `extract` and `benchmark` share; returns the group."""
     g = p.add_argument_group("search (defaults: the paper's GA)")
@@ -87,7 +84,8 @@ def add_search_options(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
     g.add_argument(
         "--replicates",
         type=positive_int,
-        help="runs of each stochastic tree (default 4 for energy, 1 for distance)",
+        help="runs of each stochastic tree (default 4 for energy, 16 for energy with a "
+        "measured start: video or --start-noise; 1 for distance)",
     )
     g.add_argument(
         "--no-novelty",
@@ -98,7 +96,7 @@ def add_search_options(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
     return g
 
 
-def search_options(args: argparse.Namespace) -> dict:
+def search_options(args: argparse.Namespace, start_noise: float = 0.0) -> dict:
     """SearchConfig keywords of the shared search options."""
     return {
         "leaves": args.leaves,
@@ -107,7 +105,8 @@ def search_options(args: argparse.Namespace) -> dict:
         "method": args.search,
         "protocol": args.protocol,
         "score": args.score,
-        "replicates": args.replicates or DEFAULT_REPLICATES[args.score],
+        "replicates": args.replicates or default_replicates(args.score, start_noise, args.protocol),
+        "start_noise": start_noise,
         "novelty": args.novelty,
     }
 

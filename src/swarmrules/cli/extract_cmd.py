@@ -23,7 +23,7 @@ from swarmrules.cli.common import (
     write_json,
 )
 from swarmrules.cli.track_cmd import add_track_options, run_tracker, summary_lines, track_options
-from swarmrules.config import SearchConfig
+from swarmrules.config import VIDEO_START_NOISE, SearchConfig
 from swarmrules.observation import detect_format, write_trajectory
 from swarmrules.report import assess, write_report
 from swarmrules.search import extract
@@ -53,7 +53,7 @@ def add_parser(sub) -> None:
         default=None,
         metavar="M",
         help="measurement error (m) of the observed first frame: each replicate starts "
-        "from a draw around it (default 0 for trajectory files, 0.005 for video)",
+        "from a draw around it (default 0 for trajectory files, 0.002 for video)",
     )
     g.add_argument("--top", type=positive_int, default=5, help="alternatives to show")
     r = p.add_argument_group("report and confidence")
@@ -78,16 +78,12 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
-VIDEO_START_NOISE = 0.005  # m: about the tracker's 95th-percentile error on degraded video
-
-
 def search_config(args: argparse.Namespace, *, video: bool = False) -> SearchConfig:
     start_noise = args.start_noise
     if start_noise is None:
         start_noise = VIDEO_START_NOISE if video else 0.0
     return SearchConfig(
-        **search_options(args),
-        start_noise=start_noise,
+        **search_options(args, start_noise),
         elitism=args.elitism,
         tournament=args.tournament,
         crossover=args.crossover,

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swarmrules.config import SimConfig
+from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.errors import InputError
 from swarmrules.fitness import Normaliser
 from swarmrules.metrics import compute_metrics
@@ -37,8 +37,8 @@ from swarmrules.observation import Trajectory
 from swarmrules.report.fidelity import GAP_FLOOR, Fidelity, fidelity
 from swarmrules.report.motion import equivalent_trees, motion_signature
 from swarmrules.search import Evaluator, prepare_observation
-from swarmrules.search.extract import ExtractionResult
-from swarmrules.simulation import draw_headings, random_initial_positions, simulate
+from swarmrules.search.extract import ExtractionResult, initial_states
+from swarmrules.simulation import draw_headings, simulate
 from swarmrules.trees import Tree, encode_batch
 
 __all__ = [
@@ -160,20 +160,14 @@ def confidence_seeds(seed: int, count: int) -> list[np.random.SeedSequence]:
 
 
 def fresh_inputs(
-    obs: Trajectory, protocol: str, replicates: int, sim: SimConfig, seq
+    obs: Trajectory, search: SearchConfig, sim: SimConfig, seq
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(initial (I, agents, 2), headings (replicates, ticks, agents)) for one seed set.
-
-    The observed protocol starts from the observation's first frame (I = 1); the paper
-    protocol draws a fresh start per replicate (I = replicates), as the search does."""
+    """(initial (I, agents, 2), headings (replicates, ticks, agents)) for one seed set,
+    drawn as the search draws its own (``initial_states``)."""
     init_seq, head_seq = seq.spawn(2)
-    rngs = [np.random.default_rng(s) for s in head_seq.spawn(replicates)]
+    rngs = [np.random.default_rng(s) for s in head_seq.spawn(search.replicates)]
     heads = np.stack([draw_headings(r, sim.ticks, sim.agents) for r in rngs])
-    if protocol == "observed":
-        initial = np.ascontiguousarray(obs.positions[:1], dtype=np.float64)
-    else:
-        starts = [np.random.default_rng(s) for s in init_seq.spawn(replicates)]
-        initial = np.stack([random_initial_positions(r, sim.agents, sim) for r in starts])
+    initial = initial_states(obs, search, sim, np.random.default_rng(init_seq), search.replicates)
     return initial, heads
 
 
@@ -303,7 +297,7 @@ def assess(
     observed = compute_metrics(obs.positions, sensing_distance=sim.sensing_distance)
     norm = result.normaliser  # fixed by the search: fresh scores are comparable
     inputs = [
-        fresh_inputs(obs, search.protocol, search.replicates, sim, s)
+        fresh_inputs(obs, search, sim, s)
         for s in confidence_seeds(search.seed if seed is None else seed, seeds)
     ]
     trees, search_fitness = _candidates(result, alternatives)

@@ -18,7 +18,13 @@ from swarmrules.search.ga import genetic_search
 from swarmrules.simulation import draw_headings, random_initial_positions
 from swarmrules.trees import Tree
 
-__all__ = ["ExtractionResult", "extract", "prepare_observation", "candidate_config"]
+__all__ = [
+    "ExtractionResult",
+    "candidate_config",
+    "extract",
+    "initial_states",
+    "prepare_observation",
+]
 
 
 @dataclass
@@ -75,23 +81,24 @@ def _streams(seed: int, replicates: int) -> tuple[np.random.Generator, ...]:
     )
 
 
+def initial_states(
+    obs: Trajectory, search: SearchConfig, sim: SimConfig, rng: np.random.Generator, runs: int
+) -> np.ndarray:
+    """(I, agents, 2) starts of the candidates' runs: I = 1 (the observed first frame,
+    shared) or I = runs (one start per replicate; see docs/model.md)."""
+    if search.protocol == "paper":  # a fresh start per replicate: part of what is random
+        return np.stack([random_initial_positions(r, sim.agents, sim) for r in rng.spawn(runs)])
+    first = np.ascontiguousarray(obs.positions[0], dtype=np.float64)
+    if search.start_noise == 0:
+        return first[None]
+    # the first frame is a measurement: each replicate starts from a draw around it
+    noise = search.start_noise
+    return np.stack([first + r.normal(0.0, noise, first.shape) for r in rng.spawn(runs)])
+
+
 def build_evaluator(obs: Trajectory, search: SearchConfig, sim: SimConfig, rngs) -> Evaluator:
     _, init_rng, head_rngs = rngs
-    if search.protocol == "observed" and search.start_noise > 0:
-        # the first frame is a measurement: each replicate starts from a draw around it
-        first = obs.positions[0]
-        initial = np.stack(
-            [
-                first + r.normal(0.0, search.start_noise, first.shape)
-                for r in init_rng.spawn(len(head_rngs))
-            ]
-        )
-    elif search.protocol == "observed":
-        initial = np.ascontiguousarray(obs.positions[:1], dtype=np.float64)
-    else:  # one fresh start per replicate: the start is part of what is random
-        initial = np.stack(
-            [random_initial_positions(r, sim.agents, sim) for r in init_rng.spawn(len(head_rngs))]
-        )
+    initial = initial_states(obs, search, sim, init_rng, len(head_rngs))
     headings = np.stack([draw_headings(r, sim.ticks, sim.agents) for r in head_rngs])
     observed = compute_metrics(obs.positions, sensing_distance=sim.sensing_distance)
     return Evaluator(observed, initial, headings, sim, score=search.score)
