@@ -127,7 +127,8 @@ def summary_lines(s: dict) -> list[str]:
         f" ({s['polarity']}, one agent {s['agent_area_px']:g} px, threshold {s['threshold']:g})",
         f"  every agent detected in {s['frames_all_detected']} of {s['frames']} frames"
         f" ({pct:.1f}%); {s['gaps_filled']} gaps filled ({s['positions_filled']} positions);"
-        f" {s['positions_missing']} positions still missing",
+        f" {s['positions_missing']} positions still missing;"
+        f" {s['crossings']} crossings, identities swapped back at {s['crossings_swapped']}",
         f"  calibration: {cal['px_per_m']:.4g} px/m, arena {cal['arena_m'][0]:g} x"
         f" {cal['arena_m'][1]:g} m ({cal['source']})",
         f"  {s['seconds']:.2f} s ({s['frames_per_second']:.0f} frames/s)",

@@ -12,7 +12,8 @@ Two sequential passes over the video (frames are only ever read in order):
    expected count), split blobs of several agents by k-means started from the predicted
    positions, and link the positions into identities (``link.Linker``).
 
-Then short gaps are bridged, pixels become metres, and the result is a ``Trajectory``
+Then identities are swapped back where agents crossed (``link.resolve_crossings``), short
+gaps are bridged, pixels become metres, and the result is a ``Trajectory``
 with one frame per video frame (dt = 1 / fps), or resampled onto ``tick``.
 """
 
@@ -41,7 +42,7 @@ from swarmrules.video.detect import (
     estimate_count,
     find_blobs,
 )
-from swarmrules.video.link import Linker, bridge_gaps
+from swarmrules.video.link import Linker, bridge_gaps, resolve_crossings
 from swarmrules.video.split import shape_of, split_blob
 from swarmrules.video.videoio import (
     check_video_file,
@@ -54,6 +55,7 @@ from swarmrules.video.videoio import (
 __all__ = ["TrackOptions", "TrackResult", "DetectionModel", "track_video"]
 
 SAMPLE_BYTES = 64e6  # memory for the sample frames of the first pass
+OVERLAP = 0.8  # split centres nearer than this many agent diameters: agents overlap
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -302,22 +304,31 @@ def hidden_agents(blobs, counts: np.ndarray, pred: np.ndarray, model: DetectionM
     return out
 
 
-def frame_positions(mask: np.ndarray, model: DetectionModel, pred: np.ndarray) -> np.ndarray:
-    """(d, 2) agent positions (ROI pixels) in one frame's (h, w) agent mask.
+def frame_positions(
+    mask: np.ndarray, model: DetectionModel, pred: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(d, 2) agent positions (ROI pixels) in one frame's (h, w) agent mask, and (d,) the
+    blob of each position split from agents overlapping one another (-1: a clear one).
 
     pred: (n, 2) positions the linker expects (NaN rows: identities not seen yet)."""
     blobs = find_blobs(mask, model.min_area, model.max_area)
     pred = pred[np.isfinite(pred[:, 0])]
     counts = agent_counts(blobs.areas, model.agent_area, model.count)
     counts = hidden_agents(blobs, counts, pred, model)
-    if (counts <= 1).all():
-        return blobs.centroids
-    parts = [blobs.centroids[counts == 1]]
+    parts = [blobs.centroids[counts <= 1]]
+    groups = [np.full(len(parts[0]), -1)]
+    # split centres closer than this are agents lying over one another, not side by side
+    overlap = OVERLAP * 2.0 * math.sqrt(model.agent_area / math.pi)
     for j in np.flatnonzero(counts > 1):
         contour, k = blobs.contours[j], int(counts[j])
         priors = _priors(contour, pred, k, 0.5 * model.gate)
-        parts.append(split_blob(blob_pixels(contour, mask), k, priors, model.shape))
-    return np.concatenate(parts)
+        centres = split_blob(blob_pixels(contour, mask), k, priors, model.shape)
+        gap = np.linalg.norm(centres[:, None] - centres[None], axis=2)
+        np.fill_diagonal(gap, np.inf)
+        parts.append(centres)
+        hidden = blobs.areas[j] < (k - 0.25) * model.agent_area  # short of k agents' area
+        groups.append(np.where(hidden & (gap.min(axis=1) < overlap), j, -1))
+    return np.concatenate(parts), np.concatenate(groups)
 
 
 def _first_pass(path: Path, opts: TrackOptions) -> tuple[np.ndarray, int, float, list[str]]:
@@ -369,18 +380,21 @@ def track_video(
     tracked = []
     for f, frame in enumerate(iter_gray_frames(path, rows, cols)):
         mask = bgm.agent_mask(frame, model.trigger, model.polarity)
-        tracked.append(linker.update(frame_positions(mask, model, linker.predict())))
+        tracked.append(linker.update(*frame_positions(mask, model, linker.predict())))
         if progress and f % 50 == 49:
             progress(f + 1, frames)
     if len(tracked) < 2:
         raise InputError(f"cannot read {path}: the frames could not be decoded a second time")
     pixels = np.stack(tracked) + np.array([cols.start, rows.start], dtype=np.float64)
+    pixels, crossings = resolve_crossings(pixels, linker.tangles)
     elapsed = time.perf_counter() - start
-    return _result(path, pixels, fps, cal, model, record, opts, warnings, elapsed, learnt - start)
+    timing = (elapsed, learnt - start)
+    return _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings)
 
 
-def _result(path, pixels, fps, cal, model, record, opts, warnings, elapsed, first_s):
+def _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings):
     """Bridge the gaps, convert to metres, summarise: the TrackResult."""
+    elapsed, first_s = timing
     detected = np.isfinite(pixels[..., 0])
     bridged, runs, filled = bridge_gaps(pixels, opts.max_gap)
     never = int((~detected.any(axis=0)).sum())
@@ -397,6 +411,8 @@ def _result(path, pixels, fps, cal, model, record, opts, warnings, elapsed, firs
         "positions_filled": filled,
         "positions_missing": int(np.isnan(bridged[..., 0]).sum()),
         "agents_never_found": never,
+        "crossings": crossings[0],
+        "crossings_swapped": crossings[1],
         **model.summary(),
         "calibration": cal.to_dict(),
         "seconds": round(elapsed, 3),
