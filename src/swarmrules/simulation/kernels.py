@@ -8,11 +8,16 @@ Conventions shared by every kernel:
 - distances are compared squared; ``d_sense2`` and ``perc2`` are squared centre distances
   (``perc2`` may be ``inf``);
 - the random action reads unit vectors ``cos_h``, ``sin_h`` (one per agent and tick,
-  from ``heading_units``).
+  from ``heading_units``);
+- per-agent scratch rows may run past the N agents, to M = ``lane_width(N)``, so that
+  loops end on whole vectors: the padding's results are ignored, and in ``collide`` it
+  holds discs at infinity, which touch nobody.
 
 Nothing here depends on threading: ``simulate_batch`` runs independent swarms in a
 ``prange`` and each swarm's arithmetic is exactly that of ``simulate_one``. No kernel uses
 fastmath; loops that matter are written without branches so that LLVM vectorises them.
+A swarm without ``random`` that stops moving altogether is not ticked further: its later
+frames repeat the last, as the ticks would.
 """
 
 from __future__ import annotations
@@ -38,16 +43,19 @@ __all__ = [
     "MIN_NORM",
     "COINCIDENT",
     "totals",
-    "WORK_COLUMNS",
+    "WORK_ROWS",
     "tree_counts",
     "constant_part",
-    "pair_sums",
+    "split_axes",
+    "separation_sums",
+    "seen_sums",
     "nearest",
     "heading_units",
     "desired_into",
     "clamp",
     "relax",
     "sort_front_first",
+    "lane_width",
     "collide",
     "inside",
     "max_overlap",
@@ -76,6 +84,7 @@ _COINCIDENT2 = COINCIDENT * COINCIDENT
 _DIAG = 1.0 / math.sqrt(2.0)
 _GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
 _SLIDE_CLEARANCE = 1e-9  # relative outward bias of a slide along a disc
+_ONE_BITS = 0x3FF0000000000000  # the bits of 1.0
 
 # sin and cos of headings (see ``heading_units``): pi/2 in two parts, fdlibm coefficients
 _TWO_OVER_PI = 2.0 / math.pi
@@ -96,8 +105,13 @@ _C6 = -1.13596475577881948265e-11
 
 # error_model="numpy": a division by zero gives inf/nan instead of a check per division
 # (every division that matters is guarded); it lets the pair loops vectorise.
-_jit = numba.njit(cache=True, error_model="numpy")
-_inline = numba.njit(cache=True, error_model="numpy", inline="always")  # per-agent helpers
+# _nrt=False: these kernels allocate nothing, and without numba's runtime no reference
+# counts are kept: numba counts (atomically) every array view and every array argument
+# of an inlined helper, which cost a fifth of the collision time. Only ``simulate_one``,
+# which allocates its scratch, uses the runtime.
+_jit = numba.njit(cache=True, error_model="numpy", _nrt=False)
+_inline = numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+_allocating = numba.njit(cache=True, error_model="numpy")
 
 
 # --------------------------------------------------------------------------- actions
@@ -109,12 +123,18 @@ _inline = numba.njit(cache=True, error_model="numpy", inline="always")  # per-ag
 #
 # summed in this fixed order, so trees holding the same multiset of leaves move
 # identically, bit for bit, whatever the order of their leaves. Pairwise quantities
-# (separation, clustering, aggregation with a perception range) come from one loop over
-# the pairs i < j, which visits every agent's neighbours in increasing index order.
+# (separation, clustering, aggregation with a perception range) come from loops that
+# visit every agent's neighbours in increasing index order.
 
-# columns of the per-agent work array filled by ``pair_sums``
-_SEP_X, _SEP_Y, _NEAR_D2, _NEAR_X, _NEAR_Y, _SEEN_X, _SEEN_Y, _SEEN_N = range(8)
-WORK_COLUMNS = 8
+# Rows of the work array (WORK_ROWS, M): the positions split by axis, the summed vectors,
+# then the sums of the pair loops. Every loop over the agents reads and writes whole rows;
+# the rows reach the loops as separate arguments of functions that are not inlined: LLVM
+# vectorises a loop over separate arrays, and not one over rows of one array. Rows may be
+# longer than the N agents (M = ``lane_width(N)`` in the simulator): the loops over every
+# agent run over the padding too (its results unused), so that they end on a whole
+# vector; the loops over the other agents stop at N.
+_X, _Y, _VX, _VY, _SEP_X, _SEP_Y, _NEAR_D2, _NEAR_X, _NEAR_Y, _SEEN_X, _SEEN_Y, _SEEN_N = range(12)
+WORK_ROWS = 12
 
 
 @_jit
@@ -142,14 +162,6 @@ def constant_part(counts):
     return cx, cy
 
 
-@_inline
-def _unit_or_zero(x, y, eps):
-    n = math.sqrt(x * x + y * y)
-    if n < eps:
-        return 0.0, 0.0
-    return x / n, y / n
-
-
 @_jit
 def totals(pos):
     """Sum of all x and of all y: the centroid of the others without a loop per agent."""
@@ -162,150 +174,192 @@ def totals(pos):
 
 
 @_jit
-def pair_sums(pos, d_sense2, perc2, do_sep, do_seen, work):
-    """One pass over pairs i < j filling ``work`` (N, WORK_COLUMNS) with the separation
-    sums and the sum and count of the agents within perception. Every agent's terms are
-    added in increasing order of the other agent's index (agent i's running sums are
-    held in registers while j runs over i + 1 .. N - 1)."""
-    n = pos.shape[0]
-    for i in range(n):
-        for c in (_SEP_X, _SEP_Y, _SEEN_X, _SEEN_Y, _SEEN_N):
-            work[i, c] = 0.0
-    for i in range(n - 1):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        sep_x = work[i, _SEP_X]
-        sep_y = work[i, _SEP_Y]
-        seen_x = work[i, _SEEN_X]
-        seen_y = work[i, _SEEN_Y]
-        seen_n = work[i, _SEEN_N]
-        for j in range(i + 1, n):
-            dx = xi - pos[j, 0]
-            dy = yi - pos[j, 1]
-            d2 = dx * dx + dy * dy
-            if do_sep and d2 <= d_sense2 and d2 >= _COINCIDENT2:
-                d = math.sqrt(d2)
-                ux = dx / d
-                uy = dy / d
-                sep_x += ux
-                sep_y += uy
-                work[j, _SEP_X] -= ux
-                work[j, _SEP_Y] -= uy
-            if do_seen and d2 <= perc2:
-                seen_x += pos[j, 0]
-                seen_y += pos[j, 1]
-                seen_n += 1.0
-                work[j, _SEEN_X] += xi
-                work[j, _SEEN_Y] += yi
-                work[j, _SEEN_N] += 1.0
-        work[i, _SEP_X] = sep_x
-        work[i, _SEP_Y] = sep_y
-        work[i, _SEEN_X] = seen_x
-        work[i, _SEEN_Y] = seen_y
-        work[i, _SEEN_N] = seen_n
+def split_axes(pos, work):
+    """Copy the positions (N, 2) into work rows _X and _Y."""
+    for i in range(pos.shape[0]):
+        work[_X, i] = pos[i, 0]
+        work[_Y, i] = pos[i, 1]
 
 
 @_jit
-def nearest(pos, perc2, work):
-    """Every agent's nearest other agent within perception into ``work``: squared
-    distance (inf if none) and offset; ties go to the lower index (pairs i < j are
-    visited in order; agent i's best so far is held in registers while j runs)."""
-    n = pos.shape[0]
-    for i in range(n):
-        work[i, _NEAR_D2] = np.inf
+def separation_sums(xs, ys, n, d_sense2, sep_x, sep_y):
+    """Every agent's sum of the unit vectors from the agents within sensing distance
+    towards it: one pass over the pairs i < j, so that the square root and divisions are
+    paid for near pairs only (most are not). Every agent's terms are added in increasing
+    order of the other agent's index (agent i's sums are held in registers while j runs
+    over i + 1 .. N - 1)."""
+    sep_x[:] = 0.0
+    sep_y[:] = 0.0
     for i in range(n - 1):
-        xi = pos[i, 0]
-        yi = pos[i, 1]
-        best = work[i, _NEAR_D2]
-        bx = work[i, _NEAR_X]
-        by = work[i, _NEAR_Y]
+        xi = xs[i]
+        yi = ys[i]
+        sx = sep_x[i]
+        sy = sep_y[i]
         for j in range(i + 1, n):
-            dx = xi - pos[j, 0]
-            dy = yi - pos[j, 1]
+            dx = xi - xs[j]
+            dy = yi - ys[j]
             d2 = dx * dx + dy * dy
-            if d2 <= perc2:
-                if d2 < best:
-                    best = d2
-                    bx = -dx
-                    by = -dy
-                if d2 < work[j, _NEAR_D2]:
-                    work[j, _NEAR_D2] = d2
-                    work[j, _NEAR_X] = dx
-                    work[j, _NEAR_Y] = dy
-        work[i, _NEAR_D2] = best
-        work[i, _NEAR_X] = bx
-        work[i, _NEAR_Y] = by
+            if d2 <= d_sense2 and d2 >= _COINCIDENT2:
+                d = math.sqrt(d2)
+                ux = dx / d
+                uy = dy / d
+                sx += ux
+                sy += uy
+                sep_x[j] -= ux
+                sep_y[j] -= uy
+        sep_x[i] = sx
+        sep_y[i] = sy
 
 
-@_inline
-def _aggregation(pos, i, perc2, tx, ty, work):
-    """Unit vector towards the centroid of the other agents within perception; with
-    unlimited perception the centroid comes from the totals ``tx``, ``ty``."""
-    n = pos.shape[0]
-    xi = pos[i, 0]
-    yi = pos[i, 1]
-    if perc2 == np.inf:
-        if n < 2:
-            return 0.0, 0.0
-        return _unit_or_zero((tx - xi) / (n - 1) - xi, (ty - yi) / (n - 1) - yi, COINCIDENT)
-    count = work[i, _SEEN_N]
-    if count == 0.0:
-        return 0.0, 0.0
-    cx = work[i, _SEEN_X] / count - xi
-    cy = work[i, _SEEN_Y] / count - yi
-    return _unit_or_zero(cx, cy, COINCIDENT)
+# The two loops below visit, for every agent, the others in increasing index order, as
+# the fixed order of their sums requires, with the agents in the inner loop, each with
+# its own sums, so that it vectorises.
 
 
-@_inline
-def _clustering(work, i):
-    """Unit vector towards the nearest other agent within perception; zero if none or if
-    it sits on the agent."""
-    d2 = work[i, _NEAR_D2]
-    if d2 < _COINCIDENT2 or d2 == np.inf:
-        return 0.0, 0.0
-    d = math.sqrt(d2)
-    return work[i, _NEAR_X] / d, work[i, _NEAR_Y] / d
+@_jit
+def seen_sums(xs, ys, n, perc2, seen_x, seen_y, seen_n):
+    """Every agent's sum of the positions, and count, of the others within perception."""
+    seen_x[:] = 0.0
+    seen_y[:] = 0.0
+    seen_n[:] = 0.0
+    for j in range(n):
+        xj = xs[j]
+        yj = ys[j]
+        for i in range(xs.shape[0]):
+            dx = xs[i] - xj
+            dy = ys[i] - yj
+            seen = (dx * dx + dy * dy <= perc2) & (i != j)
+            seen_x[i] = seen_x[i] + xj if seen else seen_x[i]
+            seen_y[i] = seen_y[i] + yj if seen else seen_y[i]
+            seen_n[i] = seen_n[i] + 1.0 if seen else seen_n[i]
+
+
+@_jit
+def nearest(xs, ys, n, perc2, near_d2, near_x, near_y):
+    """Every agent's nearest other agent within perception: squared distance (inf if
+    none) and offset towards it; ties go to the lower index."""
+    near_d2[:] = np.inf
+    for j in range(n):
+        xj = xs[j]
+        yj = ys[j]
+        for i in range(xs.shape[0]):
+            dx = xj - xs[i]
+            dy = yj - ys[i]
+            d2 = dx * dx + dy * dy
+            closer = (d2 <= perc2) & (d2 < near_d2[i]) & (i != j)
+            near_d2[i] = d2 if closer else near_d2[i]
+            near_x[i] = dx if closer else near_x[i]
+            near_y[i] = dy if closer else near_y[i]
+
+
+@_jit
+def others_sums(xs, ys, n, tx, ty, seen_x, seen_y, seen_n):
+    """Unlimited perception: every agent sees all the others, whose sum is the totals
+    ``tx``, ``ty`` less its own position."""
+    for i in range(xs.shape[0]):
+        seen_x[i] = tx - xs[i]
+        seen_y[i] = ty - ys[i]
+        seen_n[i] = n - 1.0
+
+
+@_jit
+def add_aggregation(xs, ys, seen_x, seen_y, seen_n, n_a, n_d, vx, vy):
+    """Add n_a times aggregation and n_d times dispersion: the unit vector towards the
+    centroid of the agents seen (zero if none, or if the agent is on it), and its
+    opposite."""
+    for i in range(xs.shape[0]):
+        count = seen_n[i]
+        cx = seen_x[i] / count - xs[i]
+        cy = seen_y[i] / count - ys[i]
+        norm = math.sqrt(cx * cx + cy * cy)
+        none = (count == 0.0) | (norm < COINCIDENT)
+        ax = 0.0 if none else cx / norm
+        ay = 0.0 if none else cy / norm
+        vx[i] += n_a * ax
+        vy[i] += n_a * ay
+        vx[i] += n_d * -ax
+        vy[i] += n_d * -ay
+
+
+@_jit
+def add_separation(sep_x, sep_y, n_s, vx, vy):
+    """Add n_s times separation: the unit vector of the separation sums (zero if they
+    nearly cancel)."""
+    for i in range(sep_x.shape[0]):
+        sx = sep_x[i]
+        sy = sep_y[i]
+        norm = math.sqrt(sx * sx + sy * sy)
+        none = norm < COINCIDENT
+        vx[i] += n_s * (0.0 if none else sx / norm)
+        vy[i] += n_s * (0.0 if none else sy / norm)
+
+
+@_jit
+def add_clustering(near_d2, near_x, near_y, n_c, vx, vy):
+    """Add n_c times clustering: the unit vector towards the nearest other agent within
+    perception (zero if none, or if it sits on the agent)."""
+    for i in range(near_d2.shape[0]):
+        d2 = near_d2[i]
+        d = math.sqrt(d2)
+        none = (d2 < _COINCIDENT2) | (d2 == np.inf)
+        vx[i] += n_c * (0.0 if none else near_x[i] / d)
+        vy[i] += n_c * (0.0 if none else near_y[i] / d)
+
+
+@_jit
+def add_random(cos_h, sin_h, n_r, vx, vy):
+    """Add n_r times ``random``: the unit vectors of the headings."""
+    for i in range(vx.shape[0]):
+        vx[i] += n_r * cos_h[i]
+        vy[i] += n_r * sin_h[i]
+
+
+@_jit
+def desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work):
+    """Every agent's summed leaf vector at this tick into work rows _VX, _VY, from the
+    positions of the n agents in rows _X, _Y (``split_axes``), their totals ``tx``,
+    ``ty`` and the action counts of its tree (``tree_counts``). Each action adds its term
+    to every agent in turn, in the fixed order of the sum."""
+    xs = work[_X]
+    ys = work[_Y]
+    vx = work[_VX]
+    vy = work[_VY]
+    vx[:] = 0.0
+    vy[:] = 0.0
+    if counts[AGGREGATION] > 0 or counts[DISPERSION] > 0:
+        seen = (work[_SEEN_X], work[_SEEN_Y], work[_SEEN_N])
+        if perc2 == np.inf:
+            others_sums(xs, ys, n, tx, ty, *seen)
+        else:
+            seen_sums(xs, ys, n, perc2, *seen)
+        add_aggregation(xs, ys, *seen, counts[AGGREGATION], counts[DISPERSION], vx, vy)
+    if counts[SEPARATION] > 0:
+        sep = (work[_SEP_X], work[_SEP_Y])
+        separation_sums(xs, ys, n, d_sense2, *sep)
+        add_separation(*sep, counts[SEPARATION], vx, vy)
+    if counts[CLUSTERING] > 0:
+        near = (work[_NEAR_D2], work[_NEAR_X], work[_NEAR_Y])
+        nearest(xs, ys, n, perc2, *near)
+        add_clustering(*near, counts[CLUSTERING], vx, vy)
+    if counts[RANDOM] > 0:
+        add_random(cos_h, sin_h, counts[RANDOM], vx, vy)
+    kx, ky = constant_part(counts)
+    for i in range(xs.shape[0]):
+        vx[i] += kx
+        vy[i] += ky
 
 
 @_jit
 def desired_into(counts, pos, cos_h, sin_h, d_sense2, perc2, work, vectors):
-    """Every agent's summed leaf vector at this tick into vectors (N, 2), from the action
-    counts of its tree (``tree_counts``); ``work`` is scratch (N, WORK_COLUMNS)."""
-    n_a = counts[AGGREGATION]
-    n_d = counts[DISPERSION]
-    n_s = counts[SEPARATION]
-    n_c = counts[CLUSTERING]
-    n_r = counts[RANDOM]
-    do_agg = n_a > 0 or n_d > 0
-    do_seen = do_agg and perc2 != np.inf
-    if n_s > 0 or do_seen:
-        pair_sums(pos, d_sense2, perc2, n_s > 0, do_seen, work)
-    if n_c > 0:
-        nearest(pos, perc2, work)
+    """Every agent's summed leaf vector at this tick into vectors (N, 2) (see
+    ``desired_rows``); ``work`` is scratch (WORK_ROWS, M >= N), ``cos_h`` and ``sin_h``
+    (M,)."""
+    split_axes(pos, work)
     tx, ty = totals(pos)
-    kx, ky = constant_part(counts)
+    desired_rows(counts, pos.shape[0], cos_h, sin_h, d_sense2, perc2, tx, ty, work)
     for i in range(pos.shape[0]):
-        sx = 0.0
-        sy = 0.0
-        if do_agg:
-            ax, ay = _aggregation(pos, i, perc2, tx, ty, work)
-            sx += n_a * ax
-            sy += n_a * ay
-            sx += n_d * -ax
-            sy += n_d * -ay
-        if n_s > 0:
-            ux, uy = _unit_or_zero(work[i, _SEP_X], work[i, _SEP_Y], COINCIDENT)
-            sx += n_s * ux
-            sy += n_s * uy
-        if n_c > 0:
-            ux, uy = _clustering(work, i)
-            sx += n_c * ux
-            sy += n_c * uy
-        if n_r > 0:
-            sx += n_r * cos_h[i]
-            sy += n_r * sin_h[i]
-        vectors[i, 0] = sx + kx
-        vectors[i, 1] = sy + ky
+        vectors[i, 0] = work[_VX, i]
+        vectors[i, 1] = work[_VY, i]
 
 
 @_jit
@@ -423,18 +477,17 @@ def relax(pos, radius, width, height, passes, tolerance):
 
 @_jit
 def sort_front_first(keys, order):
-    """Insertion sort of ``order`` by key, largest first, ties by lower index.
-
-    The result does not depend on the order's initial permutation; keeping it from the
-    previous tick only makes the sort cheap."""
-    for a in range(1, order.shape[0]):
-        o = order[a]
-        k = keys[o]
-        b = a - 1
-        while b >= 0 and (keys[order[b]] < k or (keys[order[b]] == k and order[b] > o)):
-            order[b + 1] = order[b]
-            b -= 1
-        order[b + 1] = o
+    """``order`` (N,) by key (M >= N,), largest first, ties by lower index: each agent's
+    place is the number of agents ahead of it. The keys change from tick to tick, often
+    by much (``random``), and this branch-free count vectorises where an insertion sort
+    kept mispredicting."""
+    n = order.shape[0]
+    for i in range(n):
+        k = keys[i]
+        ahead = 0
+        for j in range(n):
+            ahead += (keys[j] > k) | ((keys[j] == k) & (j < i))
+        order[ahead] = i
 
 
 @_inline
@@ -443,7 +496,59 @@ def _stuck(xs, ys, j, ax, ay, ex, ey, reach2):
     (a contact at the very start of the path)."""
     wx = ax - xs[j]
     wy = ay - ys[j]
-    return wx * ex + wy * ey < 0.0 and wx * wx + wy * wy - reach2 <= 0.0
+    return (wx * ex + wy * ey < 0.0) & (wx * wx + wy * wy - reach2 <= 0.0)
+
+
+@_inline
+def _first_stuck(xs, ys, i, below, ax, ay, ex, ey, reach2):
+    """The lowest index j < ``below``, other than i, that agent i is stuck against (see
+    ``_stuck``), or -1. There rarely is one: a test without branches over all lanes (it
+    vectorises) comes first."""
+    some = False
+    for j in range(xs.shape[0]):
+        some |= (j < below) & (j != i) & _stuck(xs, ys, j, ax, ay, ex, ey, reach2)
+    if some:
+        for j in range(below):
+            if j != i and _stuck(xs, ys, j, ax, ay, ex, ey, reach2):
+                return j
+    return -1
+
+
+@_inline
+def _approach(xs, ys, j, ax, ay, ex, ey, ee, reach2):
+    """The quadratic of agent i's path from (ax, ay) along (ex, ey) against agent j:
+    half its linear coefficient (< 0: approaching j), its constant (<= 0: touching or
+    overlapping j already) and its discriminant over 4 (<= 0: the path passes j by)."""
+    wx = ax - xs[j]
+    wy = ay - ys[j]
+    half_b = wx * ex + wy * ey
+    c = wx * wx + wy * wy - reach2
+    return half_b, c, half_b * half_b - ee * c
+
+
+@_inline
+def _touch_time(xs, ys, j, ax, ay, ex, ey, ee, reach2):
+    """The fraction of the path at which it first touches agent j, 2.0 if never (its
+    smaller root, computed stably; 0 if touching already)."""
+    half_b, c, disc = _approach(xs, ys, j, ax, ay, ex, ey, ee, reach2)
+    t = c / (math.sqrt(max(disc, 0.0)) - half_b)
+    return max(t, 0.0) if (half_b < 0.0 and disc > 0.0) else 2.0
+
+
+@_inline
+def _maybe_sooner(xs, ys, i, hint, lam, ax, ay, ex, ey, ee, reach2):
+    """Whether an agent other than ``hint`` might be touched at a time <= ``lam``, from a
+    bound without square root nor division (b is ``half_b``). For c > 0 the discriminant
+    is at most b², so the denominator of ``_touch_time`` at most 2 |b| and the time at
+    least c / (2 |b|): an agent with c > 2 lam |b| (less a margin far above the rounding
+    errors of these few operations) is touched later, as ``_touch_time`` computes it."""
+    bound = 2.0 * lam * (1.0 + 1e-6)
+    some = False
+    for j in range(xs.shape[0]):
+        half_b, c, disc = _approach(xs, ys, j, ax, ay, ex, ey, ee, reach2)
+        near = (half_b < 0.0) & (disc > 0.0) & (c <= bound * -half_b)
+        some |= near & (j != i) & (j != hint)
+    return some
 
 
 @_inline
@@ -452,54 +557,54 @@ def _first_contact(xs, ys, times, i, ax, ay, ex, ey, reach2, hint):
     touches another agent, and which one (-1 if none; the lowest index on a tie).
     Agents it is moving away from never stop it, even when already touching.
 
-    ``hint`` (an agent index or -1) is tried first: when it stops the agent at the start
-    of its path, only lower indices can change the answer, and the full scan is skipped.
-    Otherwise the scan's first loop has no branch, so that it vectorises; ``times`` is
-    scratch (N,)."""
-    if hint >= 0 and hint != i and _stuck(xs, ys, hint, ax, ay, ex, ey, reach2):
-        for j in range(hint):
-            if j != i and _stuck(xs, ys, j, ax, ay, ex, ey, reach2):
-                return 0.0, j
-        return 0.0, hint
+    ``hint`` (an agent index or -1) is tried first, as it usually is the answer: when it
+    stops the agent at the start of its path, only lower indices can change the answer;
+    otherwise a bound shows whether another agent might be touched as soon. Failing
+    that, the time of every agent is computed (the loops have no branch, so that they
+    vectorise); ``times`` is scratch (M,)."""
     ee = ex * ex + ey * ey
+    if hint >= 0 and hint != i:
+        if _stuck(xs, ys, hint, ax, ay, ex, ey, reach2):
+            lower = _first_stuck(xs, ys, i, hint, ax, ay, ex, ey, reach2)
+            return 0.0, (hint if lower < 0 else lower)
+        lam = _touch_time(xs, ys, hint, ax, ay, ex, ey, ee, reach2)
+        if lam < 1.0 and not _maybe_sooner(xs, ys, i, hint, lam, ax, ay, ex, ey, ee, reach2):
+            return lam, hint
     for j in range(xs.shape[0]):
-        wx = ax - xs[j]
-        wy = ay - ys[j]
-        half_b = wx * ex + wy * ey  # < 0: approaching j
-        c = wx * wx + wy * wy - reach2  # <= 0: touching or overlapping j already
-        disc = half_b * half_b - ee * c  # <= 0: the path passes j by
-        t = c / (math.sqrt(max(disc, 0.0)) - half_b)  # the smaller root, computed stably
-        times[j] = max(t, 0.0) if (half_b < 0.0 and disc > 0.0) else 2.0
+        times[j] = _touch_time(xs, ys, j, ax, ay, ex, ey, ee, reach2)
     times[i] = 2.0
-    lam = 1.0
-    hit = -1
-    for j in range(xs.shape[0]):
-        if times[j] < lam:
-            lam = times[j]
-            hit = j
-    return lam, hit
+    # The times are >= +0.0, so their bits order them as integers, whose minimum
+    # vectorises; the first index holding it is the lowest on a tie.
+    bits = times.view(np.int64)
+    least = _ONE_BITS
+    for j in range(bits.shape[0]):
+        least = min(least, bits[j])
+    if least == _ONE_BITS:
+        return 1.0, -1
+    hit = 0
+    while bits[hit] != least:
+        hit += 1
+    return times[hit], hit
 
 
 @_inline
 def _overlapped(xs, ys, i, x, y, reach2, hint, find):
     """An agent that agent i centred at (x, y) would overlap, or -1 if there is none.
 
-    ``hint`` (an index or -1) is tried first; then one branch-free loop counts the
-    overlaps (it vectorises), and only when there is one, and ``find`` asks for it, is
-    it looked for (otherwise N is returned)."""
+    ``hint`` (an index or -1) is tried first; then one branch-free loop tells whether
+    there is an overlap (it vectorises), and only when there is one, and ``find`` asks
+    for it, is it looked for (otherwise M is returned)."""
     if hint >= 0 and hint != i:
         dx = x - xs[hint]
         dy = y - ys[hint]
         if dx * dx + dy * dy < reach2:
             return hint
-    hits = 0
+    some = False
     for j in range(xs.shape[0]):
         dx = x - xs[j]
         dy = y - ys[j]
-        hits += dx * dx + dy * dy < reach2
-    dx = x - xs[i]
-    dy = y - ys[i]
-    if hits == (1 if dx * dx + dy * dy < reach2 else 0):
+        some |= (dx * dx + dy * dy < reach2) & (j != i)
+    if not some:
         return -1
     if not find:
         return xs.shape[0]
@@ -513,7 +618,8 @@ def _overlapped(xs, ys, i, x, y, reach2, hint, find):
 
 @_inline
 def _move_agent(xs, ys, times, hints, dest, i, radius, width, height):
-    """Carry out agent i's move from (xs[i], ys[i]) to dest[i] (inside the walls).
+    """Carry out agent i's move from (xs[i], ys[i]) to (dest[0, i], dest[1, i])
+    (inside the walls).
 
     A free destination is taken. Otherwise the agent travels along its path until the
     first contact, then slides along the tangent of the disc touched for the rest of its
@@ -523,18 +629,18 @@ def _move_agent(xs, ys, times, hints, dest, i, radius, width, height):
     reach2 = (2.0 * radius) ** 2
     ax = xs[i]
     ay = ys[i]
-    ex = dest[i, 0] - ax
-    ey = dest[i, 1] - ay
+    ex = dest[0, i] - ax
+    ey = dest[1, i] - ay
     if ex == 0.0 and ey == 0.0:
         return
-    if _overlapped(xs, ys, i, dest[i, 0], dest[i, 1], reach2, hints[0, i], False) < 0:
-        xs[i] = dest[i, 0]
-        ys[i] = dest[i, 1]
+    if _overlapped(xs, ys, i, dest[0, i], dest[1, i], reach2, hints[0, i], False) < 0:
+        xs[i] = dest[0, i]
+        ys[i] = dest[1, i]
         return
     lam, hit = _first_contact(xs, ys, times, i, ax, ay, ex, ey, reach2, hints[0, i])
     if hit < 0:  # overlapping already at the start, and moving away: go on
-        xs[i] = dest[i, 0]
-        ys[i] = dest[i, 1]
+        xs[i] = dest[0, i]
+        ys[i] = dest[1, i]
         return
     hints[0, i] = hit
     px = ax + lam * ex
@@ -563,14 +669,21 @@ def _move_agent(xs, ys, times, hints, dest, i, radius, width, height):
 
 
 @_jit
+def lane_width(n):
+    """N rounded up to whole vectors of 8 doubles (AVX-512): the loops over all agents
+    then have no scalar remainder, which cost as much as the vectors."""
+    return (n + 7) // 8 * 8
+
+
+@_jit
 def collide(
     pos, prev, dest, keys, order, lanes, hints, radius, width, height, passes, tolerance, clean
 ):
-    """Carry out the moves from ``prev`` to ``dest`` (destinations inside the walls) one
+    """Carry out the moves from ``prev`` (N, 2) to ``dest`` (2, M) (inside the walls) one
     agent at a time, front first, writing ``pos``. ``clean`` tells that ``prev`` has no
-    overlap of ``tolerance`` or more; returns the same for ``pos``. ``lanes`` (3, N) is
-    scratch; ``hints`` (2, N) int64 carries over from tick to tick (see ``_move_agent``;
-    it speeds the searches up without changing their results)."""
+    overlap of ``tolerance`` or more; returns the same for ``pos``. ``lanes`` (3, M) is
+    scratch, M = ``lane_width(N)``; ``hints`` (2, N) int64 carries over from tick to tick
+    (see ``_move_agent``; it speeds the searches up without changing their results)."""
     n = pos.shape[0]
     sort_front_first(keys, order)
     xs = lanes[0]
@@ -579,6 +692,9 @@ def collide(
     for i in range(n):
         xs[i] = prev[i, 0]
         ys[i] = prev[i, 1]
+    for i in range(n, xs.shape[0]):  # padding: discs at infinity, which touch nobody
+        xs[i] = np.inf
+        ys[i] = np.inf
     for a in range(n):
         _move_agent(xs, ys, times, hints, dest, order[a], radius, width, height)
     for i in range(n):
@@ -616,32 +732,48 @@ def max_overlap(pos, radius):
 
 # ------------------------------------------------------------------------- simulation
 @_jit
-def step(counts, prev, dest, keys, cos_h, sin_h, speed, tick, d_sense2, perc2, work, walls):
-    """Every agent's destination ``dest`` (prev + velocity * tick, clamped inside the
-    ``walls`` (r, W - r, H - r)) and its key for the order of the moves (how far ahead it
-    is along its own displacement, from the swarm's centroid), from the positions
-    ``prev`` of the previous tick."""
-    n = prev.shape[0]
-    desired_into(counts, prev, cos_h, sin_h, d_sense2, perc2, work, dest)  # summed vectors
-    tx, ty = totals(prev)
-    gx = tx / n
-    gy = ty / n
-    lo, hi_x, hi_y = walls
-    for i in range(n):
-        sx = dest[i, 0]
-        sy = dest[i, 1]
-        norm = math.sqrt(sx * sx + sy * sy)
-        dx = 0.0
-        dy = 0.0
-        if norm >= MIN_NORM:
-            dx = (speed * sx / norm) * tick
-            dy = (speed * sy / norm) * tick
-        keys[i] = (prev[i, 0] - gx) * dx + (prev[i, 1] - gy) * dy
-        dest[i, 0] = min(max(prev[i, 0] + dx, lo), hi_x)
-        dest[i, 1] = min(max(prev[i, 1] + dy, lo), hi_y)
+def _same(a, b):
+    """Whether two position arrays (N, 2) hold the same values (bit for bit, as positions
+    inside the walls are positive: no -0.0)."""
+    same = True
+    for i in range(a.shape[0]):
+        same &= (a[i, 0] == b[i, 0]) & (a[i, 1] == b[i, 1])
+    return same
 
 
 @_jit
+def _moves(xs, ys, vx, vy, gx, gy, speed, tick, walls, keys, dest_x, dest_y):
+    """Destinations and keys of ``step`` from the positions, summed vectors and centroid."""
+    lo, hi_x, hi_y = walls
+    for i in range(xs.shape[0]):
+        sx = vx[i]
+        sy = vy[i]
+        norm = math.sqrt(sx * sx + sy * sy)
+        move = norm >= MIN_NORM
+        dx = (speed * sx / norm) * tick if move else 0.0
+        dy = (speed * sy / norm) * tick if move else 0.0
+        keys[i] = (xs[i] - gx) * dx + (ys[i] - gy) * dy
+        dest_x[i] = min(max(xs[i] + dx, lo), hi_x)
+        dest_y[i] = min(max(ys[i] + dy, lo), hi_y)
+
+
+@_jit
+def step(counts, prev, dest, keys, cos_h, sin_h, speed, tick, d_sense2, perc2, work, walls):
+    """Every agent's destination ``dest`` (2, M) (prev + velocity * tick, clamped inside
+    the ``walls`` (r, W - r, H - r)) and its key (M,) for the order of the moves (how far
+    ahead it is along its own displacement, from the swarm's centroid), from the
+    positions ``prev`` (N, 2) of the previous tick; ``work`` (WORK_ROWS, M) and
+    ``cos_h``, ``sin_h`` (M,) as in ``desired_into``, M >= N."""
+    n = prev.shape[0]
+    split_axes(prev, work)
+    tx, ty = totals(prev)
+    desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work)
+    xs = work[_X]
+    ys = work[_Y]
+    _moves(xs, ys, work[_VX], work[_VY], tx / n, ty / n, speed, tick, walls, keys, dest[0], dest[1])
+
+
+@_allocating
 def simulate_one(
     leaves,
     initial,
@@ -659,20 +791,35 @@ def simulate_one(
 ):
     """One swarm: out (ticks + 1, N, 2) is filled, frame 0 being ``initial``."""
     n = initial.shape[0]
-    d_sense2 = d_sense * d_sense
-    perc2 = perception * perception
+    m = lane_width(n)
     counts = np.zeros(N_ACTIONS, dtype=np.int64)
     tree_counts(leaves, counts)
-    cos_h = np.zeros(n)
-    sin_h = np.zeros(n)
-    dest = np.zeros((n, 2))
-    keys = np.zeros(n)
-    order = np.arange(n)
-    lanes = np.zeros((3, n))
-    hints = np.full((2, n), -1, dtype=np.int64)
-    work = np.zeros((n, WORK_COLUMNS))
+    scratch = (
+        np.zeros(m),  # cos_h
+        np.zeros(m),  # sin_h
+        np.zeros((2, m)),  # dest
+        np.zeros(m),  # keys
+        np.arange(n),  # order
+        np.zeros((3, m)),  # lanes
+        np.full((2, n), -1, dtype=np.int64),  # hints
+        np.zeros((WORK_ROWS, m)),  # work
+    )
+    d_sense2 = d_sense * d_sense
+    perc2 = perception * perception
+    params = (speed, tick, radius, width, height, d_sense2, perc2, passes, tolerance)
     out[0] = initial
     clean = max_overlap(initial, radius) < tolerance and inside(initial, radius, width, height)
+    filled = _run(counts, headings, params, clean, scratch, out)
+    out[filled:] = out[filled - 1]
+
+
+@_jit
+def _run(counts, headings, params, clean, scratch, out):
+    """The ticks of ``simulate_one`` (no allocation, so no reference counts per tick);
+    returns how many frames of ``out`` it filled: fewer than all when it reached a fixed
+    point, which every later frame repeats."""
+    speed, tick, radius, width, height, d_sense2, perc2, passes, tolerance = params
+    cos_h, sin_h, dest, keys, order, lanes, hints, work = scratch
     walls = (radius, width - radius, height - radius)
     for t in range(headings.shape[0]):
         if counts[RANDOM] > 0:
@@ -680,6 +827,7 @@ def simulate_one(
         prev = out[t]
         cur = out[t + 1]
         step(counts, prev, dest, keys, cos_h, sin_h, speed, tick, d_sense2, perc2, work, walls)
+        was_clean = clean
         clean = collide(
             cur,
             prev,
@@ -695,6 +843,12 @@ def simulate_one(
             tolerance,
             clean,
         )
+        if was_clean and counts[RANDOM] == 0 and _same(prev, cur):
+            # A fixed point: without `random` a clean tick is a function of the previous
+            # frame alone (``hints`` change no result), so every later frame repeats
+            # this one. Jammed piles get here early.
+            return t + 2
+    return out.shape[0]
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")

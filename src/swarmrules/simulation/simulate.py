@@ -212,7 +212,7 @@ def desired_vectors(
     cos_h = np.empty(agents)
     sin_h = np.empty(agents)
     kernels.heading_units(headings_row, cos_h, sin_h)
-    work = np.empty((agents, kernels.WORK_COLUMNS))
+    work = np.empty((kernels.WORK_ROWS, agents))
     vectors = np.empty((agents, 2))
     d_sense = float(config.sensing_distance)
     perception = float(config.perception_range)
