@@ -774,22 +774,10 @@ def step(counts, prev, dest, keys, cos_h, sin_h, speed, tick, d_sense2, perc2, w
 
 
 @_allocating
-def simulate_one(
-    leaves,
-    initial,
-    headings,
-    speed,
-    tick,
-    radius,
-    width,
-    height,
-    d_sense,
-    perception,
-    passes,
-    tolerance,
-    out,
-):
-    """One swarm: out (ticks + 1, N, 2) is filled, frame 0 being ``initial``."""
+def simulate_one(leaves, initial, headings, params, out):
+    """One swarm: out (ticks + 1, N, 2) is filled, frame 0 being ``initial``. params:
+    (speed, tick, radius, width, height, d_sense, perception, passes, tolerance)."""
+    speed, tick, radius, width, height, d_sense, perception, passes, tolerance = params
     n = initial.shape[0]
     m = lane_width(n)
     counts = np.zeros(N_ACTIONS, dtype=np.int64)
@@ -852,35 +840,7 @@ def _run(counts, headings, params, clean, scratch, out):
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def simulate_batch(
-    leaves,
-    initial,
-    headings,
-    speed,
-    tick,
-    radius,
-    width,
-    height,
-    d_sense,
-    perception,
-    passes,
-    tolerance,
-    out,
-):
+def simulate_batch(leaves, initial, headings, params, out):
     """Many independent swarms; row b of every array is one swarm (see ``simulate_one``)."""
     for b in numba.prange(leaves.shape[0]):
-        simulate_one(
-            leaves[b],
-            initial[b],
-            headings[b],
-            speed,
-            tick,
-            radius,
-            width,
-            height,
-            d_sense,
-            perception,
-            passes,
-            tolerance,
-            out[b],
-        )
+        simulate_one(leaves[b], initial[b], headings[b], params, out[b])

@@ -85,6 +85,7 @@ def draw_headings(seed: Seed, ticks: int, agents: int) -> np.ndarray:
 
 
 def _kernel_params(config: SimConfig) -> tuple:
+    """The scalars of ``kernels.simulate_one``, in its order."""
     width, height = config.arena
     return (
         float(config.speed),
@@ -161,7 +162,7 @@ def simulate(
     out = np.empty((batch, ticks + 1, agents, 2), dtype=np.float64)
     if batch == 0:
         return out
-    kernels.simulate_batch(leaves, initial, headings, *_kernel_params(config), out)
+    kernels.simulate_batch(leaves, initial, headings, _kernel_params(config), out)
     return out
 
 
