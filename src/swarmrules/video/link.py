@@ -161,10 +161,10 @@ def crossing_events(tangles: list[tuple[int, np.ndarray]]) -> list[tuple[int, in
     joined over consecutive frames while they share an identity. ``tangles``: (frame,
     ids) in frame order, as ``Linker.tangles``."""
     events: list[list] = []  # [first, last, set of ids]; None once merged into another
-    latest: dict[int, int] = {}  # identity -> index of its latest event
+    latest: dict[int, int] = {}  # identity -> its latest event (never a merged one)
     for frame, ids in tangles:
         near = {latest[i] for i in ids.tolist() if i in latest}
-        near = sorted(e for e in near if events[e] is not None and events[e][1] >= frame - 1)
+        near = sorted(e for e in near if events[e][1] >= frame - 1)
         if near:
             keep = events[near[0]]
             for e in near[1:]:
@@ -182,7 +182,9 @@ def crossing_events(tangles: list[tuple[int, np.ndarray]]) -> list[tuple[int, in
     return [(a, b, np.array(sorted(ids))) for a, b, ids in filter(None, events)]
 
 
-def _crossing_cost(before: np.ndarray, after: np.ndarray, span: int) -> np.ndarray:
+def _crossing_cost(
+    before: np.ndarray, after: np.ndarray, span: int
+) -> tuple[np.ndarray, np.ndarray]:
     """(k!,) cost of each way k identities can leave a crossing, and the permutations.
 
     before, after: (2, k, 2) the two frames before it and after it. Each identity's path

@@ -317,18 +317,25 @@ def frame_positions(
     counts = hidden_agents(blobs, counts, pred, model)
     parts = [blobs.centroids[counts <= 1]]
     groups = [np.full(len(parts[0]), -1)]
-    # split centres closer than this are agents lying over one another, not side by side
-    overlap = OVERLAP * 2.0 * math.sqrt(model.agent_area / math.pi)
     for j in np.flatnonzero(counts > 1):
         contour, k = blobs.contours[j], int(counts[j])
         priors = _priors(contour, pred, k, 0.5 * model.gate)
         centres = split_blob(blob_pixels(contour, mask), k, priors, model.shape)
-        gap = np.linalg.norm(centres[:, None] - centres[None], axis=2)
-        np.fill_diagonal(gap, np.inf)
         parts.append(centres)
-        hidden = blobs.areas[j] < (k - 0.25) * model.agent_area  # short of k agents' area
-        groups.append(np.where(hidden & (gap.min(axis=1) < overlap), j, -1))
+        groups.append(np.where(_overlapping(centres, blobs.areas[j], model), j, -1))
     return np.concatenate(parts), np.concatenate(groups)
+
+
+def _overlapping(centres: np.ndarray, area: float, model: DetectionModel) -> np.ndarray:
+    """(k,) which of a blob's k split centres belong to agents lying over one another:
+    the blob is short of k agents' area by a quarter of one, and the centre is nearer
+    another than ``OVERLAP`` agent diameters (touching agents side by side are not)."""
+    k = centres.shape[0]
+    if area >= (k - 0.25) * model.agent_area:
+        return np.zeros(k, dtype=bool)
+    gap = np.linalg.norm(centres[:, None] - centres[None], axis=2)
+    np.fill_diagonal(gap, np.inf)
+    return gap.min(axis=1) < OVERLAP * 2.0 * math.sqrt(model.agent_area / math.pi)
 
 
 def _first_pass(path: Path, opts: TrackOptions) -> tuple[np.ndarray, int, float, list[str]]:
