@@ -39,12 +39,6 @@ def write_text(path, text):
     return path
 
 
-def own_file(path):
-    """Make a pickle file the user's own: not writable by group or others."""
-    os.chmod(path, 0o600)
-    return path
-
-
 # ----------------------------------------------------------------------------- npz
 
 
@@ -122,11 +116,11 @@ def test_npz_positions_outside_arena(tmp_path):
         read_trajectory(path)
 
 
-def test_npz_with_pickled_object_refused_when_not_own(tmp_path):
+def test_npz_with_pickled_object_refused_without_flag(tmp_path):
     path = tmp_path / "obj.npz"
     np.savez(path, positions=np.zeros((2, 1, 2)), dt=1.0, arena=[1, 1], extra=np.array([{}]))
-    os.chmod(path, 0o666)
-    with pytest.raises(InputError, match="pickled Python objects; pass --allow-pickle"):
+    os.chmod(path, 0o600)  # the user's own file: still refused
+    with pytest.raises(InputError, match="pickled Python objects.*--allow-pickle"):
         read_trajectory(path)
     assert read_trajectory(path, allow_pickle=True).agents == 1
 
@@ -291,8 +285,7 @@ def test_idtracker_dict(tmp_path):
     xy = idtracker_array()
     path = tmp_path / "trajectories.npy"
     np.save(path, {"trajectories": xy, "frames_per_second": 25.0, "body_length": 30.0})
-    own_file(path)
-    t = read_trajectory(path, scale=100, arena=(8, 8))
+    t = read_trajectory(path, scale=100, arena=(8, 8), allow_pickle=True)
     assert t.dt == pytest.approx(0.04) and t.meta["dt_source"] == "file"
     assert t.meta["source"] == "idtracker.ai" and t.meta["body_length_px"] == 30.0
     np.testing.assert_allclose(t.positions[..., 0], xy[..., 0] / 100)
@@ -335,23 +328,17 @@ def test_raw_pickle_file(tmp_path):
     path = tmp_path / "t.pkl"
     with open(path, "wb") as fh:
         pickle.dump({"trajectories": idtracker_array(), "frames_per_second": 2}, fh)
-    own_file(path)
-    assert read_trajectory(path, scale=10).dt == 0.5
+    assert read_trajectory(path, scale=10, allow_pickle=True).dt == 0.5
 
 
-def test_pickle_refused_unless_own_or_opted_in(tmp_path):
+@pytest.mark.parametrize("mode", [0o600, 0o644, 0o620, 0o666])
+def test_pickle_refused_without_flag_whoever_owns_it(tmp_path, mode):
     path = tmp_path / "trajectories.npy"
     np.save(path, {"trajectories": idtracker_array(), "frames_per_second": 25.0})
-    os.chmod(path, stat.S_IMODE(os.stat(path).st_mode) | stat.S_IWOTH)  # chmod o+w
-    message = "file contains pickled Python objects; pass --allow-pickle if you trust it"
-    with pytest.raises(InputError, match=message):
+    os.chmod(path, mode)  # 0o600: the user's own, not writable by others: refused all the same
+    with pytest.raises(InputError, match="pickled Python objects.*--allow-pickle"):
         read_trajectory(path, scale=100)
     assert read_trajectory(path, scale=100, allow_pickle=True).agents == 3
-    os.chmod(path, 0o620)  # group-writable: refused too
-    with pytest.raises(InputError, match="--allow-pickle"):
-        read_trajectory(path, scale=100)
-    own_file(path)
-    assert read_trajectory(path, scale=100).agents == 3
 
 
 def test_pickle_raw_refused(tmp_path):

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from swarmrules.cli.args import positive_float
+from swarmrules.cli.outputs import check_output_file
 from swarmrules.config import SimConfig
 from swarmrules.errors import InputError
 from swarmrules.export import FORMATS, SUFFIXES, export_tree, load_source
@@ -60,6 +61,8 @@ def _sensing(distance: float | None, sim: SimConfig | None):
 
 def run(args: argparse.Namespace) -> int:
     fmt = choose_format(args.format, args.output)
+    if args.output:
+        check_output_file(args.output, inputs=[args.result])
     source = load_source(args.result)
     text = export_tree(source.tree, fmt, _sensing(args.sensing_distance, source.sim))
     if args.output:

@@ -15,18 +15,20 @@ from swarmrules.cli.common import (
     add_search_options,
     add_sim_options,
     load_trajectory,
-    output_dir,
     progress_bar,
     search_options,
     sim_config,
     warn,
     write_json,
 )
+from swarmrules.cli.outputs import check_output_dir
 from swarmrules.cli.track_cmd import add_track_options, run_tracker, summary_lines, track_options
 from swarmrules.config import VIDEO_START_NOISE, SearchConfig
-from swarmrules.observation import detect_format, write_trajectory
+from swarmrules.observation import detect_format, locked_folder, write_trajectory
 from swarmrules.report import assess, write_report
 from swarmrules.search import extract
+from swarmrules.search.extract import first_batch
+from swarmrules.search.memory import check_extraction
 
 
 def add_parser(sub) -> None:
@@ -92,10 +94,37 @@ def search_config(args: argparse.Namespace, *, video: bool = False) -> SearchCon
     )
 
 
+FIGURES = ("tree", "snapshots", "learning_curve", "metrics", "alternatives")  # report/html.py
+OUTPUT_FILES = ("result.json", "observation.npz", "tracked.npz", "report.html")
+OUTPUT_FILES += tuple(f"{name}.png" for name in FIGURES)
+
+
 def run(args: argparse.Namespace) -> int:
     video = Path(args.input).is_file() and detect_format(args.input) == "video"
     search, sim = search_config(args, video=video), sim_config(args)
-    out = output_dir(args.output) if args.output else None
+    if not args.output:
+        return _run(args, search, sim, video, None)
+    out = check_output_dir(args.output, inputs=[args.input], files=OUTPUT_FILES)
+    with locked_folder(out):  # a second run into the same folder stops here, at once
+        return _run(args, search, sim, video, out)
+
+
+def check_memory(traj, search: SearchConfig, sim, args: argparse.Namespace) -> None:
+    """Refuse, before the search, an extraction the memory budget cannot hold."""
+    frames = traj.frames
+    if traj.dt < sim.tick:  # it is resampled onto the tick first
+        frames = int(traj.duration / sim.tick + 1e-9) + 1
+    check_extraction(
+        frames,
+        traj.agents,
+        search.replicates,
+        first_batch(search),
+        alternatives=args.alternatives,
+        seeds=args.confidence_seeds,
+    )
+
+
+def _run(args, search: SearchConfig, sim, video: bool, out: Path | None) -> int:
     tracking = None
     if video:
         # a video: track it first (every frame; extract resamples onto the tick itself)
@@ -104,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
         sys.stderr.write("\n".join(summary_lines(tracking)) + "\n")
     else:
         traj = load_trajectory(args)
+    check_memory(traj, search, sim, args)
     total = 1 if search.method == "exhaustive" else search.generations
     with progress_bar(total, "extract") as bar:
         result = extract(traj, search, sim, progress=lambda *_: bar.update())
@@ -128,7 +158,6 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write_outputs(out: Path, traj, record: dict, judged=None) -> None:
-    out.mkdir(parents=True, exist_ok=True)
     write_trajectory(traj, out / "observation.npz")
     if "tracking" in record:
         write_trajectory(traj, out / "tracked.npz")  # the video's tracked trajectory

@@ -17,7 +17,7 @@ from swarmrules.cli import (
     track_cmd,
 )
 from swarmrules.cli.args import Parser
-from swarmrules.errors import InputError
+from swarmrules.errors import InputError, one_line
 
 COMMANDS = (simulate_cmd, metrics_cmd, extract_cmd, export_cmd, render_cmd, track_cmd)
 COMMANDS += (benchmark_cmd, discriminate_cmd, snapshots_cmd)  # the experiments (issue 4)
@@ -40,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return args.run(args)
     except InputError as exc:
-        sys.stderr.write(f"error: {exc}\n")
+        sys.stderr.write(f"error: {one_line(str(exc))}\n")
         return 2
     except KeyboardInterrupt:
         sys.stderr.write("error: interrupted\n")
@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     except BrokenPipeError:
         return 1
     except Exception as exc:  # the contract: never a traceback
-        sys.stderr.write(f"error: internal failure: {type(exc).__name__}: {exc}\n")
+        sys.stderr.write(f"error: {one_line(f'internal failure: {type(exc).__name__}: {exc}')}\n")
         return 1
 
 

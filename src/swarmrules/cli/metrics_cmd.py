@@ -9,10 +9,13 @@ import sys
 
 import numpy as np
 
+from swarmrules.cli.args import positive_float
 from swarmrules.cli.common import add_input_options, load_trajectory, warn
+from swarmrules.cli.outputs import check_output_file
 from swarmrules.config import SimConfig
 from swarmrules.metrics import CHANNELS, compute_metrics
 from swarmrules.observation import atomic_write, clean
+from swarmrules.search.memory import check_trajectory
 
 
 def add_parser(sub) -> None:
@@ -26,7 +29,7 @@ def add_parser(sub) -> None:
     p.add_argument("--json", action="store_true", help="print JSON {channel: [values]}")
     p.add_argument(
         "--sensing-distance",
-        type=float,
+        type=positive_float,
         default=SimConfig().sensing_distance,
         help="centre distance for local density (default 1.0 m)",
     )
@@ -35,10 +38,13 @@ def add_parser(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.output:
+        check_output_file(args.output, inputs=[args.input])
     traj, warnings = clean(load_trajectory(args))
-    for w in warnings:
-        warn(w)
+    check_trajectory(traj.frames, traj.agents, 4, "measuring this trajectory")
     m = compute_metrics(traj.positions, sensing_distance=args.sensing_distance)
+    for w in warnings:  # after the checks: an error is the only line when there is one
+        warn(w)
     if args.json:
         print(
             json.dumps(

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 from swarmrules.cli.args import nonneg_int, positive_float, positive_int, seed_int
 from swarmrules.cli.common import progress_bar
+from swarmrules.cli.outputs import check_output_file
 from swarmrules.config import SimConfig
 from swarmrules.errors import InputError
 from swarmrules.observation import read_trajectory
@@ -114,7 +115,10 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from swarmrules.video.render import check_output
+    from swarmrules.video.videoio import sidecar_path
 
+    for path in (args.output, sidecar_path(args.output)):
+        check_output_file(path, inputs=[args.input])
     traj = read_trajectory(
         args.input,
         dt=args.dt,

@@ -7,8 +7,9 @@ import json
 
 from swarmrules.cli.args import seed_int
 from swarmrules.cli.common import add_sim_options, sim_config
+from swarmrules.cli.outputs import check_distinct, check_output_file
 from swarmrules.cli.render_cmd import add_render_options, render_options, report, write_video
-from swarmrules.observation import write_trajectory
+from swarmrules.observation import atomic_path, write_trajectory
 from swarmrules.synthetic import observe
 from swarmrules.trees import parse_tree
 
@@ -32,15 +33,20 @@ def add_parser(sub) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from swarmrules.video.render import check_output
+    from swarmrules.video.videoio import sidecar_path
 
     tree = parse_tree(args.tree)
     config = sim_config(args)
     video = render_options(args, radius=config.radius, seed=args.seed) if args.video else None
-    if video is not None:
-        check_output(args.video, video)  # before anything is written
+    check_output_file(args.output)
+    if video is not None:  # before anything is written
+        check_output(args.video, video)
+        check_distinct(args.output, args.video, sidecar_path(args.video))
     traj = observe(tree, config, args.seed)
-    write_trajectory(traj, args.output)
-    rendered = write_video(traj, args.video, video) if video is not None else None
+    # the trajectory file appears only once the video is written too: all or nothing
+    with atomic_path(args.output) as tmp:
+        write_trajectory(traj, tmp)
+        rendered = write_video(traj, args.video, video) if video is not None else None
     summary = {
         "tree": tree.text,
         "seed": args.seed,

@@ -7,8 +7,9 @@ import json
 import math
 from pathlib import Path
 
-from swarmrules.cli.args import seed_int
+from swarmrules.cli.args import nonneg_float, seed_int
 from swarmrules.cli.common import add_input_options, load_trajectory, warn
+from swarmrules.cli.outputs import check_output_file
 from swarmrules.config import SimConfig
 from swarmrules.errors import InputError
 from swarmrules.trees import Tree, parse_tree
@@ -28,7 +29,11 @@ def add_parser(sub) -> None:
     )
     p.add_argument("-o", "--output", required=True, help="output image (.png)")
     p.add_argument(
-        "--times", type=float, nargs="+", default=[0.0, 20.0, 40.0], help="seconds (0 20 40)"
+        "--times",
+        type=nonneg_float,
+        nargs="+",
+        default=[0.0, 20.0, 40.0],
+        help="times to draw, seconds from the start (default 0 20 40)",
     )
     p.add_argument("--seed", type=seed_int, default=0, help="headings seed of the re-run")
     add_input_options(p)
@@ -57,6 +62,8 @@ def read_result(text: str) -> tuple[Tree, Tree | None, SimConfig]:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError(f"cannot read {path}: {exc}") from None
+    except RecursionError:  # json recurses once per level of nesting
+        raise InputError(f"cannot read {path}: the JSON is nested too deeply") from None
     if not isinstance(data, dict) or not isinstance(data.get("tree"), str):
         raise InputError(f"{path} holds no extracted tree (a 'tree' field)")
     truth = data.get("true_tree") or data.get("target")
@@ -70,6 +77,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.output)
     if out.suffix.lower() != ".png":
         raise InputError(f"output {out} must be a .png file")
+    check_output_file(out, inputs=[args.obs, args.result])
     extracted, truth, sim = read_result(args.result)
     obs = load_trajectory(args, args.obs)
     if obs.tree:  # the red swarm is the observation: its own tree names it

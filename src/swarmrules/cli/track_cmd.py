@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 from swarmrules.cli.args import nonneg_int, positive_float, positive_int
 from swarmrules.cli.common import progress_bar, warn
+from swarmrules.cli.outputs import check_output_file
 from swarmrules.errors import InputError
 from swarmrules.observation import write_csv_long, write_trajectory
 
@@ -160,6 +161,8 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else None
     if out is not None and out.suffix.lower() not in _OUTPUTS:
         raise InputError(f"cannot write {out}: the output must be a .npz or a .csv file")
+    if out is not None:
+        check_output_file(out, inputs=[args.input])
     result = run_tracker(args.input, track_options(args, tick=args.tick))
     if out is not None:
         writer = write_csv_long if out.suffix.lower() == ".csv" else write_trajectory

@@ -52,6 +52,8 @@ def _read_json(path: Path, what: str) -> object:
         return json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError(f"{path} is not a readable {what}: {exc}") from None
+    except RecursionError:  # json recurses once per level of nesting
+        raise InputError(f"{path} is not a readable {what}: nested too deeply") from None
 
 
 def _foreign(names: list[str], folder: Path) -> InputError:

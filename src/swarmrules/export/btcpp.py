@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
-from swarmrules.errors import InputError
+from swarmrules.errors import InputError, excerpt, excerpts
 from swarmrules.export._common import exportable
 from swarmrules.trees import ACTIONS, Tree
 
@@ -86,10 +86,11 @@ def _parse(text: str | bytes) -> ET.Element:
     except ET.ParseError as exc:
         raise InputError(f"not an XML file: {exc}") from None
     if root.tag != "root":
-        raise InputError(f"not a BehaviorTree.CPP file: top element is <{root.tag}>, not <root>")
+        tag = excerpt(root.tag, quote=False)
+        raise InputError(f"not a BehaviorTree.CPP file: top element is <{tag}>, not <root>")
     version = root.get("BTCPP_format", "4")
     if version not in ("3", "4"):
-        raise InputError(f"BTCPP_format {version!r} is not supported (use 4)")
+        raise InputError(f"BTCPP_format {excerpt(version)} is not supported (use 4)")
     return root
 
 
@@ -105,13 +106,13 @@ def _main_tree(root: ET.Element) -> ET.Element:
     for bt in trees:
         if bt.get("ID") == wanted:
             return bt
-    raise InputError(f"main_tree_to_execute {wanted!r} names no <BehaviorTree>")
+    raise InputError(f"main_tree_to_execute {excerpt(wanted)} names no <BehaviorTree>")
 
 
 def _main_sequence(bt: ET.Element) -> ET.Element:
     children = list(bt)
     if len(children) != 1 or children[0].tag != "Sequence":
-        found = ", ".join(f"<{c.tag}>" for c in children) or "nothing"
+        found = excerpts(f"<{c.tag}>" for c in children)
         raise InputError(f"the main tree must hold exactly one <Sequence>, found {found}")
     return children[0]
 
@@ -120,8 +121,9 @@ def _leaf(node: ET.Element) -> int:
     generic = node.tag == "Action"
     node_id = node.get("ID", "") if generic else node.tag
     if node_id not in _BY_CAMEL:
-        shown = f'<Action ID="{node_id}">' if generic else f"<{node.tag}>"
+        name = excerpt(node_id if generic else node.tag, quote=False)
+        shown = f'<Action ID="{name}">' if generic else f"<{name}>"
         raise InputError(f"unknown node {shown}; the actions are: {', '.join(CAMEL_NAMES)}")
     if len(node):
-        raise InputError(f"action node <{node.tag}> must not have children")
+        raise InputError(f"action node <{excerpt(node.tag, quote=False)}> must not have children")
     return _BY_CAMEL[node_id]

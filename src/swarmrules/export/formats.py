@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from swarmrules.config import SimConfig
-from swarmrules.errors import InputError
+from swarmrules.errors import InputError, excerpt
 from swarmrules.export._common import exportable
 from swarmrules.export.btcpp import from_btcpp, to_btcpp
 from swarmrules.export.dot import to_dot
@@ -92,7 +92,7 @@ def load_source(arg: str | Path) -> Source:
     try:
         return Source(parse_tree(text))
     except InputError as exc:
-        raise InputError(f"{text!r} is neither a file nor a tree: {exc}") from None
+        raise InputError(f"{excerpt(text, 60)} is neither a file nor a tree: {exc}") from None
 
 
 def _read_text(path: Path) -> str:
@@ -131,6 +131,8 @@ def _from_json(text: str, origin: str) -> Source:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputError(f"{origin} is not valid JSON: {exc}") from None
+    except RecursionError:  # json recurses once per level of nesting
+        raise InputError(f"{origin}: the JSON is nested too deeply to be a tree") from None
     if not isinstance(data, dict):
         raise InputError(f"{origin}: expected a JSON object (result.json or a tree)")
     if "type" in data and "children" in data:

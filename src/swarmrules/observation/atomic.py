@@ -1,6 +1,6 @@
 """All-or-nothing file writes (SPEC §8: an output file either appears whole or not at all).
 
-Two tools, for every package that writes files:
+Three tools, for every package that writes files:
 
 - ``atomic_path(path)``: a context manager that yields a temporary path in the same folder
   as ``path`` (same suffix, so libraries that choose a format from the extension, such as
@@ -11,6 +11,13 @@ Two tools, for every package that writes files:
   UTF-8 text with ``newline=""``), calls ``write_fn(fileobj)``, flushes and fsyncs it, and
   then replaces ``path`` the same way.
 
+- ``locked_folder(path)``: a context manager that holds an exclusive lock on an output
+  folder (created if missing) for a whole run, so a second run writing there at the same
+  time stops at once with an ``InputError`` instead of mixing its files with the first's.
+  The lock is ``flock`` on the folder itself: no lock file to leave behind, and the kernel
+  releases it when the process dies, even by ``kill -9``. On an exception, folders it
+  created are removed again if they are still empty.
+
 The final file gets the permissions a plain ``open(path, "w")`` would give (0o666 minus the
 umask), or keeps the mode of the file it replaces. Problems with the destination itself
 (missing folder, ``path`` is a folder, permission denied) raise ``InputError``; exceptions
@@ -20,6 +27,7 @@ from ``write_fn`` or from the ``with`` block propagate unchanged after the clean
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import os
 import stat
 import tempfile
@@ -29,7 +37,7 @@ from typing import IO, Any
 
 from swarmrules.errors import InputError
 
-__all__ = ["atomic_path", "atomic_write"]
+__all__ = ["atomic_path", "atomic_write", "locked_folder"]
 
 # Read once at import (os.umask can only be read by setting it).
 _UMASK = os.umask(0o022)
@@ -118,3 +126,62 @@ def atomic_write(
             fh.flush()
             os.fsync(fh.fileno())
     return path
+
+
+_HELD: dict[str, int] = {}  # folders this process holds locked -> nesting depth
+
+
+def _make_folders(path: Path) -> list[Path]:
+    """mkdir -p; returns the folders created, deepest first."""
+    created = []
+    for folder in (path, *path.parents):
+        if folder.exists():
+            break
+        created.append(folder)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except FileExistsError as exc:
+        raise InputError(f"output {path} exists and is not a folder") from exc
+    except PermissionError as exc:
+        raise InputError(f"cannot create {path}: permission denied") from exc
+    except OSError as exc:
+        raise InputError(f"cannot create {path}: {exc.strerror or exc}") from exc
+    return created
+
+
+@contextlib.contextmanager
+def locked_folder(path: str | os.PathLike[str]) -> Iterator[Path]:
+    """Hold ``path`` (created if missing) locked against other processes for the block."""
+    path = Path(path)
+    key = os.path.realpath(path)
+    if key in _HELD:  # re-entered by the same run: it already holds the lock
+        _HELD[key] += 1
+        try:
+            yield path
+        finally:
+            _HELD[key] -= 1
+        return
+    created = _make_folders(path)
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise InputError(
+                f"{path} is being written by another swarmrules run; wait for it to finish"
+                " or choose another folder"
+            ) from None
+        _HELD[key] = 1
+        try:
+            yield path
+        except BaseException:
+            for folder in created:  # deepest first; stops at the first one not empty
+                try:
+                    folder.rmdir()
+                except OSError:
+                    break
+            raise
+        finally:
+            del _HELD[key]
+    finally:
+        os.close(fd)

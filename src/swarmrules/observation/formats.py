@@ -24,9 +24,9 @@ idtracker.ai ``trajectories.npy``
     (NaN where an animal was not identified). A raw pickle file of the same content is
     accepted too.
 
-Pickles can run code when loaded, so a pickled file is loaded only with
-``allow_pickle=True`` or when it is the user's own: owned by the current user and not
-writable by group or others.
+Pickles can run code when loaded, so a pickled file (an idtracker.ai dict, a ``.pkl``, an
+object array inside an ``.npz``) is loaded only with ``allow_pickle=True``
+(``--allow-pickle``), whoever owns it.
 
 Time step: from the file (``.npz`` ``dt``, idtracker.ai ``frames_per_second``), else the
 ``dt`` or ``fps`` argument, else 1.0 s (``meta["dt_source"]`` says which). Giving both
@@ -77,17 +77,26 @@ from typing import IO, Any
 
 import numpy as np
 
-from swarmrules.errors import InputError
+from swarmrules.errors import InputError, excerpt, excerpts
 from swarmrules.observation.atomic import atomic_write
 from swarmrules.observation.trajectory import Trajectory, check_arena, check_scale
 
-__all__ = ["detect_format", "read_trajectory", "write_trajectory", "write_csv_long"]
+__all__ = [
+    "check_regular_file",
+    "detect_format",
+    "read_trajectory",
+    "write_trajectory",
+    "write_csv_long",
+]
 
 FORMAT_VERSION = 1
 ARENA_TOLERANCE = 0.10  # fraction of the arena size a position may lie outside it
 MAX_CELLS = 200_000_000  # frames x agents a CSV may expand to
 _HEAD = 65536
-_PICKLE_HINT = "file contains pickled Python objects; pass --allow-pickle if you trust it"
+_PICKLE_HINT = (
+    "file contains pickled Python objects (idtracker.ai saves its dict files this way),"
+    " and loading them can run code; pass --allow-pickle if you trust it"
+)
 
 # content kind -> description used in messages
 _EXPECTED = {
@@ -148,6 +157,7 @@ def _open_checked(path: Path) -> bytes:
         raise InputError(f"no such file: {path}")
     if path.is_dir():
         raise InputError(f"{path} is a folder, not a trajectory file")
+    check_regular_file(path)
     try:
         with open(path, "rb") as fh:
             return fh.read(_HEAD)
@@ -155,6 +165,16 @@ def _open_checked(path: Path) -> bytes:
         raise InputError(f"cannot read {path}: permission denied") from None
     except OSError as exc:
         raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+
+
+def check_regular_file(path: Path) -> None:
+    """Refuse a FIFO, a device or a socket: reading one can block forever or never end."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError as exc:
+        raise InputError(f"cannot read {path}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(mode):
+        raise InputError(f"{path} is not a regular file (a pipe, device or socket)")
 
 
 def detect_format(path: str | os.PathLike[str]) -> str:
@@ -171,7 +191,7 @@ def detect_format(path: str | os.PathLike[str]) -> str:
 
 def _positive(name: str, value: Any, unit: str) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InputError(f"{name} must be a number, got {value!r}")
+        raise InputError(f"{name} must be a number, got {excerpt(value)}")
     v = float(value)
     if not (math.isfinite(v) and v > 0):
         raise InputError(f"{name} must be a positive finite number{unit}, got {v:g}")
@@ -195,20 +215,11 @@ def _arg_dt(dt: Any, fps: Any) -> float | None:
 
 
 def _trusted_pickle(path: Path, allow_pickle: bool) -> None:
-    """Raise unless pickles from ``path`` may be loaded."""
-    if allow_pickle:
-        return
-    st = os.stat(path)
-    getuid = getattr(os, "geteuid", None)
-    if getuid is None:
-        reason = "file ownership cannot be checked on this system"
-    elif st.st_uid != getuid():
-        reason = "it is owned by another user"
-    elif st.st_mode & (stat.S_IWGRP | stat.S_IWOTH):
-        reason = "other users can write to it"
-    else:
-        return
-    raise InputError(f"{path}: {_PICKLE_HINT} ({reason})")
+    """Raise unless the user allowed unpickling. A pickle runs code when it is loaded, and
+    who owns the file says nothing about where it came from (a download is "your own"),
+    so only the explicit flag counts."""
+    if not allow_pickle:
+        raise InputError(f"{path}: {_PICKLE_HINT}")
 
 
 def _numeric_array(path: Path, value: Any, what: str) -> np.ndarray:
@@ -274,7 +285,7 @@ def _load_npz_arrays(path: Path, allow_pickle: bool) -> dict[str, np.ndarray]:
 def _read_npz(path: Path, allow_pickle: bool) -> dict[str, Any]:
     z = _load_npz_arrays(path, allow_pickle)
     if "positions" not in z:
-        found = ", ".join(sorted(z)) or "nothing"
+        found = excerpts(sorted(z))
         raise InputError(
             f"{path}: missing key 'positions' (found: {found}); a swarmrules .npz holds"
             " positions, dt and arena"
@@ -319,6 +330,8 @@ def _read_npz(path: Path, allow_pickle: bool) -> dict[str, Any]:
             parsed = json.loads(str(meta.reshape(())))
         except json.JSONDecodeError as exc:
             raise InputError(f"{path}: meta is not valid JSON ({exc.msg})") from None
+        except RecursionError:  # json recurses once per level of nesting
+            raise InputError(f"{path}: meta is nested too deeply") from None
         if not isinstance(parsed, dict):
             raise InputError(f"{path}: meta must be a JSON object")
         out["meta"] = parsed
@@ -371,7 +384,7 @@ def _idtracker(path: Path, obj: Any) -> dict[str, Any]:
     out: dict[str, Any] = {"pixels": True, "meta": {"source": "idtracker.ai"}}
     if isinstance(obj, dict):
         if "trajectories" not in obj:
-            found = ", ".join(sorted(map(str, obj))) or "nothing"
+            found = excerpts(sorted(map(str, obj)))
             raise InputError(
                 f"{path}: an idtracker.ai file needs a 'trajectories' entry (found: {found})"
             )
@@ -414,7 +427,7 @@ def _parse_numbers(path: Path, values: list[str], lines: list[int], column: str)
             out[k] = float(v)
         except ValueError:
             raise InputError(
-                f"{path}: line {lines[k]}: {column} must be a number, got {v!r}"
+                f"{path}: line {lines[k]}: {column} must be a number, got {excerpt(v)}"
             ) from None
     return out
 
@@ -437,7 +450,7 @@ def _read_csv(path: Path) -> dict[str, Any]:
     if any(_is_number(h) for h in header if h):
         raise InputError(f"{path}: the first line must be a header ({expected})")
     id_name = "id" if "id" in header else "particle" if "particle" in header else None
-    found = ", ".join(h or "''" for h in header)
+    found = excerpts(header)
     for name in ("frame", id_name or "id", "x", "y"):
         if name not in header:
             raise InputError(f"{path}: no column '{name}' (found: {found}); {expected}")
@@ -475,7 +488,7 @@ def _read_csv(path: Path) -> dict[str, Any]:
     if bad.any():
         k = int(np.argmax(bad))
         raise InputError(
-            f"{path}: line {lines[k]}: frame must be a whole number, got {frames_s[k]!r}"
+            f"{path}: line {lines[k]}: frame must be a whole number, got {excerpt(frames_s[k])}"
         )
     x = _parse_numbers(path, xs, lines, "x")
     y = _parse_numbers(path, ys, lines, "y")
@@ -514,9 +527,9 @@ def _read_csv(path: Path) -> dict[str, Any]:
     dup = np.flatnonzero(np.diff(cell[order]) == 0)
     if dup.size:
         k = int(order[dup[0] + 1])
+        frame, agent = (excerpt(v, quote=False) for v in (frames_s[k], ids_s[k]))
         raise InputError(
-            f"{path}: line {lines[k]}: frame {frames_s[k]} has more than one row for"
-            f" {id_name} {ids_s[k]}"
+            f"{path}: line {lines[k]}: frame {frame} has more than one row for {id_name} {agent}"
         )
     xy = np.full((n_frames, n_agents, 2), np.nan)
     xy[fidx, agent, 0] = x
@@ -592,8 +605,8 @@ def read_trajectory(
 
     dt/fps: seconds per frame or frames per second, when the file has none. scale: pixels
     per metre (makes a CSV pixels; converts idtracker.ai pixels). arena: (width, height)
-    in metres, or one number for a square. allow_pickle: load pickled files even when
-    they are not the user's own.
+    in metres, or one number for a square. allow_pickle: load pickled files (they can run
+    code; never without the user's explicit consent).
     """
     path = Path(path)
     arg_dt = _arg_dt(dt, fps)

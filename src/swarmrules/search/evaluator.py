@@ -21,6 +21,7 @@ import numpy as np
 from swarmrules.config import SimConfig
 from swarmrules.fitness import Normaliser, fitness
 from swarmrules.metrics import compute_metrics
+from swarmrules.search.memory import extraction_floor, runs_per_batch
 from swarmrules.simulation import simulate
 from swarmrules.trees import ACTIONS, Tree, encode_batch
 
@@ -29,14 +30,22 @@ __all__ = ["Evaluator"]
 _RANDOM = ACTIONS.index("random")
 
 
+def _slices(n: int, size: int) -> list[slice]:
+    return [slice(i, min(i + size, n)) for i in range(0, n, size)]
+
+
 class Evaluator:
     """Fitness of trees: simulate every needed replicate in one call, measure, compare.
 
     observed: (frames, 9) metrics of the observation; initial: (I, agents, 2) with I = 1
     (shared start) or I = k (one start per replicate); headings: (k, ticks, agents).
+    max_runs: runs simulated at once (default: what the memory budget leaves, see
+    ``search.memory``); any value gives the same fitness bit for bit.
     """
 
-    def __init__(self, observed, initial, headings, config: SimConfig, score="energy"):
+    def __init__(
+        self, observed, initial, headings, config: SimConfig, score="energy", max_runs=None
+    ):
         self.observed = observed
         self.initial = initial
         self.headings = headings
@@ -46,6 +55,11 @@ class Evaluator:
         self.cache: dict[tuple[int, ...], float] = {}
         self.hits = 0
         self.runs = 0  # simulations run, replicates included
+        if max_runs is None:
+            k, ticks, agents = headings.shape
+            floor = extraction_floor(ticks + 1, agents, k, first_batch=50)
+            max_runs = runs_per_batch(ticks + 1, agents, floor)
+        self.max_runs = int(max_runs)
 
     @property
     def evaluations(self) -> int:
@@ -63,10 +77,16 @@ class Evaluator:
         rows = np.repeat(encode_batch(trees), counts, axis=0)
         reps = np.concatenate([np.arange(c) for c in counts])
         init = self.initial[reps % len(self.initial)]
-        pos = simulate(rows, init, self.headings[reps], self.config)
+        m = np.concatenate(
+            [self._batch(rows[s], init[s], reps[s]) for s in _slices(len(rows), self.max_runs)]
+        )
         self.runs += len(rows)
-        m = compute_metrics(pos, sensing_distance=self.config.sensing_distance)
         return np.split(m, np.cumsum(counts)[:-1])
+
+    def _batch(self, rows: np.ndarray, init: np.ndarray, reps: np.ndarray) -> np.ndarray:
+        """Metrics (runs, frames, 9) of one batch; its positions are freed on return."""
+        pos = simulate(rows, init, self.headings[reps], self.config)
+        return compute_metrics(pos, sensing_distance=self.config.sensing_distance)
 
     def _score(self, runs: np.ndarray) -> float:
         d = fitness(self.observed, runs, self.norm)

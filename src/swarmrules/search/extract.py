@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -15,8 +16,9 @@ from swarmrules.observation import Trajectory, clean, resample
 from swarmrules.search.evaluator import Evaluator
 from swarmrules.search.exhaustive import exhaustive_search
 from swarmrules.search.ga import genetic_search
+from swarmrules.search.memory import check_extraction
 from swarmrules.simulation import draw_headings, random_initial_positions
-from swarmrules.trees import Tree
+from swarmrules.trees import N_ACTIONS, Tree
 
 __all__ = [
     "ExtractionResult",
@@ -96,12 +98,21 @@ def initial_states(
     return np.stack([first + r.normal(0.0, noise, first.shape) for r in rng.spawn(runs)])
 
 
+def first_batch(search: SearchConfig) -> int:
+    """Trees in the search's first batch: the population, or every tree."""
+    if search.method == "exhaustive":
+        return math.comb(search.leaves + N_ACTIONS - 1, N_ACTIONS - 1)
+    return search.population
+
+
 def build_evaluator(obs: Trajectory, search: SearchConfig, sim: SimConfig, rngs) -> Evaluator:
+    # refused now, with the estimate, if it cannot fit the memory budget
+    max_runs = check_extraction(obs.frames, obs.agents, search.replicates, first_batch(search))
     _, init_rng, head_rngs = rngs
     initial = initial_states(obs, search, sim, init_rng, len(head_rngs))
     headings = np.stack([draw_headings(r, sim.ticks, sim.agents) for r in head_rngs])
     observed = compute_metrics(obs.positions, sensing_distance=sim.sensing_distance)
-    return Evaluator(observed, initial, headings, sim, score=search.score)
+    return Evaluator(observed, initial, headings, sim, score=search.score, max_runs=max_runs)
 
 
 def extract(

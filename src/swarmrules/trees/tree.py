@@ -11,7 +11,7 @@ from enum import Enum
 
 import numpy as np
 
-from swarmrules.errors import InputError
+from swarmrules.errors import InputError, excerpt
 from swarmrules.trees.actions import ACTIONS, FAILING_LEAF, N_ACTIONS, SHORT_CODES, action_index
 
 __all__ = ["Status", "Tree", "parse_tree", "tick_sequence", "encode_batch"]
@@ -104,7 +104,7 @@ def parse_tree(text: str) -> Tree:
         index = action_index(word)
         if index is None:
             valid = ", ".join(f"{n} ({c})" for n, c in zip(ACTIONS, SHORT_CODES, strict=True))
-            raise InputError(f"unknown action {word!r}; valid actions: {valid}")
+            raise InputError(f"unknown action {excerpt(word)}; valid actions: {valid}")
         leaves.append(index)
     return Tree(tuple(leaves))
 

@@ -34,7 +34,7 @@ import numpy as np
 from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory, atomic_path
 from swarmrules.video.calibration import Calibration
-from swarmrules.video.videoio import FOURCC_BY_SUFFIX, open_writer, write_sidecar
+from swarmrules.video.videoio import FOURCC_BY_SUFFIX, open_writer, probe_writer, write_sidecar
 
 __all__ = ["RenderOptions", "render_video", "frame_times", "positions_at", "video_calibration"]
 
@@ -242,6 +242,7 @@ def check_output(path: str | os.PathLike[str], opts: RenderOptions) -> Path:
         raise InputError(f"cannot write {path}: it is a folder")
     if not path.parent.is_dir():
         raise InputError(f"cannot write {path}: folder {path.parent} does not exist")
+    probe_writer(path, _fourcc(path, opts))  # an unknown codec fails now, not after the work
     return path
 
 

@@ -206,6 +206,8 @@ def learn_model(
     count = opts.count or estimate_count(areas, area)
     if count < 1 or not any(a.size for a in areas):
         raise _no_agents(path, "no blob of an agent's size in any frame")
+    if opts.count:
+        _check_count(path, opts.count, area, background.size, areas)
     return DetectionModel(
         polarity=polarity,
         threshold=float(t0),
@@ -219,6 +221,24 @@ def learn_model(
         static_regions=static,
         shape=_agent_shape(samples, trigger, polarity, blobs, area),
     )
+
+
+def _check_count(path, count: int, area: float, pixels: int, areas: list) -> None:
+    """Refuse a --count the video cannot hold: more agents of one agent's area than fit in
+    the arena (discs cover at most 90.7% of a plane), or over twice the agents' area seen
+    in the fullest sampled frame (hidden and overlapping agents allowed for)."""
+    fit = int(0.907 * pixels / area)
+    seen = max(float(a.sum()) for a in areas) / area
+    if count > fit:
+        raise InputError(
+            f"--count {count} agents of {area:.0f} px do not fit in the {pixels} px arena of"
+            f" {path} (at most {fit})"
+        )
+    if count > 2 * seen + 1:
+        raise InputError(
+            f"--count {count}, but the fullest sampled frame of {path} shows the area of about"
+            f" {seen:.0f} agents of {area:.0f} px"
+        )
 
 
 def _polarity_and_threshold(samples, background, surface, sigma, opts, path):

@@ -12,6 +12,8 @@ import json
 import math
 import os
 import queue
+import sys
+import tempfile
 import threading
 from collections.abc import Iterator
 from pathlib import Path
@@ -30,6 +32,8 @@ __all__ = [
     "read_samples",
     "iter_gray_frames",
     "open_writer",
+    "probe_writer",
+    "quiet_stderr",
     "sidecar_path",
     "read_sidecar",
     "write_sidecar",
@@ -155,12 +159,29 @@ def iter_gray_frames(path: Path, rows: slice, cols: slice) -> Iterator[np.ndarra
         thread.join()
 
 
+@contextlib.contextmanager
+def quiet_stderr() -> Iterator[None]:
+    """Send file descriptor 2 to /dev/null for the block. OpenCV's FFmpeg backend prints
+    some diagnostics (an unknown FOURCC tag) with fprintf, past OPENCV_LOG_LEVEL and
+    OPENCV_FFMPEG_LOGLEVEL; the CLI's contract is one `error:` line."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "wb") as null:
+            os.dup2(null.fileno(), 2)
+        yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
+
+
 def open_writer(path: Path, final: Path, fourcc: str, fps: float, size: tuple[int, int]):
     """A cv2.VideoWriter for ``path`` (a temporary file), checked to be open.
 
     ``final`` is the name the user asked for, used in messages. size: (width, height).
     """
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*fourcc), fps, size, True)
+    with quiet_stderr():
+        writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*fourcc), fps, size, True)
     if not writer.isOpened():
         writer.release()
         raise InputError(
@@ -168,6 +189,18 @@ def open_writer(path: Path, final: Path, fourcc: str, fps: float, size: tuple[in
             f" {final.suffix or 'files without an extension'} (try .mp4 or .avi)"
         )
     return writer
+
+
+def probe_writer(final: Path, fourcc: str) -> None:
+    """Raise InputError now if OpenCV cannot write ``fourcc`` into ``final``'s folder: a
+    16 x 16 writer is opened on a temporary file and removed again."""
+    fd, name = tempfile.mkstemp(dir=final.parent, prefix=".swarmrules-probe-", suffix=final.suffix)
+    os.close(fd)
+    try:
+        open_writer(Path(name), final, fourcc, 10.0, (16, 16)).release()
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(name)
 
 
 def sidecar_path(video: str | os.PathLike[str]) -> Path:
@@ -197,6 +230,6 @@ def read_sidecar(video: Path) -> tuple[Calibration | None, dict]:
         scale = float(record["px_per_m"])
         if len(origin) != 2 or len(arena) != 2 or not scale > 0 or min(arena) <= 0:
             raise ValueError("bad values")
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (OSError, ValueError, KeyError, TypeError, RecursionError) as exc:
         raise InputError(f"{path}: not a valid calibration file ({exc})") from None
     return Calibration(origin, scale, arena, f"calibration file {path.name}"), record
