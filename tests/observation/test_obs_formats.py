@@ -292,7 +292,7 @@ def test_idtracker_dict(tmp_path):
     np.testing.assert_allclose(t.positions[..., 1], 8 - xy[..., 1] / 100)
     assert np.isnan(t.positions[1, 2]).all()
     with pytest.raises(InputError, match="the file says dt = 0.04 s"):
-        read_trajectory(path, scale=100, fps=30)
+        read_trajectory(path, scale=100, fps=30, allow_pickle=True)
 
 
 def test_idtracker_bare_array(tmp_path):
