@@ -15,8 +15,12 @@ from swarmrules.cli.common import (
     search_options,
     sim_config,
 )
+from swarmrules.cli.outputs import check_output_dir
 from swarmrules.config import SearchConfig
 from swarmrules.errors import InputError
+from swarmrules.observation import locked_folder
+from swarmrules.search.extract import first_batch
+from swarmrules.search.memory import check_extraction
 
 
 def add_parser(sub) -> None:
@@ -44,6 +48,11 @@ def add_parser(sub) -> None:
     r.add_argument("--workers", type=positive_int, help="local processes (default: one per core)")
     r.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
     p.add_argument("--batch", type=positive_int, help="targets per task (default: automatic)")
+    p.add_argument(
+        "--verbose",
+        action="store_true",
+        help="let Dask log to stderr (default: only swarmrules' own lines)",
+    )
     add_sim_options(p)
     p.set_defaults(run=run)
 
@@ -67,9 +76,32 @@ def _import_in_background(module: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from swarmrules.experiments.runner import quiet_dask
+    from swarmrules.experiments.store import OUTPUT_FILES
+
+    out = check_output_dir(args.output, files=OUTPUT_FILES)
+    config = benchmark_config(args)
+    check_memory(config)
+    with locked_folder(out), quiet_dask(args.verbose):
+        return _run(args, config)
+
+
+def check_memory(config) -> None:
+    """Refuse, before any target, a benchmark whose extractions cannot fit the budget."""
+    search, sim = config.search, config.sim
+    check_extraction(
+        sim.ticks + 1,
+        sim.agents,
+        search.replicates,
+        first_batch(search),
+        alternatives=0,
+        what="each target's extraction",
+    )
+
+
+def _run(args: argparse.Namespace, config) -> int:
     from swarmrules.experiments.runner import run_benchmark
 
-    config = benchmark_config(args)
     _import_in_background("swarmrules.experiments.figures")
     bar = None
 

@@ -11,7 +11,6 @@ from tqdm import tqdm
 
 from swarmrules.cli.args import positive_float, positive_int
 from swarmrules.config import SimConfig, default_replicates
-from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory, atomic_write, read_trajectory
 
 __all__ = [
@@ -20,7 +19,6 @@ __all__ = [
     "add_sim_options",
     "search_options",
     "load_trajectory",
-    "output_dir",
     "sim_config",
     "write_json",
     "progress_bar",
@@ -143,10 +141,3 @@ def progress_bar(total: int, desc: str) -> tqdm:
 
 def warn(message: str) -> None:
     sys.stderr.write(f"warning: {message}\n")
-
-
-def output_dir(path: str) -> Path:
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"output {out} exists and is not a folder")
-    return out

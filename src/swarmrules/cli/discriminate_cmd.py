@@ -9,8 +9,10 @@ import json
 from pathlib import Path
 
 from swarmrules.cli.args import positive_int, seed_int
-from swarmrules.cli.common import add_sim_options, output_dir, sim_config, write_json
-from swarmrules.observation import atomic_write
+from swarmrules.cli.common import add_sim_options, sim_config, write_json
+from swarmrules.cli.outputs import check_output_dir
+from swarmrules.observation import atomic_write, locked_folder
+from swarmrules.search.memory import check_trajectory
 
 COLUMNS = (
     "channel",
@@ -50,14 +52,24 @@ def _csv(rows: list[dict]) -> str:
     return buf.getvalue()
 
 
+OUTPUT_FILES = ("discrimination.json", "discrimination.csv", "discrimination.png")
+
+
 def run(args: argparse.Namespace) -> int:
+    out = check_output_dir(args.output, files=OUTPUT_FILES)
+    sim = sim_config(args)
+    # three runs per pair are kept, then stacked: six trajectories' worth each
+    check_trajectory(sim.ticks + 1, sim.agents, 6 * args.pairs, "this discrimination")
+    with locked_folder(out):
+        return _run(args, out, sim)
+
+
+def _run(args: argparse.Namespace, out: Path, sim) -> int:
     from swarmrules.experiments.discrimination import boxplot, discriminate
     from swarmrules.experiments.figures import save_figure
 
-    out = output_dir(args.output)
-    result = discriminate(args.pairs, args.seed, args.leaves, sim_config(args))
+    result = discriminate(args.pairs, args.seed, args.leaves, sim)
     rows = result.table()
-    out.mkdir(parents=True, exist_ok=True)
     write_json(Path(out) / "discrimination.json", result.to_dict())
     text = _csv(rows)
     atomic_write(out / "discrimination.csv", lambda f: f.write(text.encode()))

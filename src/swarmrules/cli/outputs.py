@@ -41,7 +41,7 @@ def _probe(folder: Path, target: Path) -> None:
     """Create and delete a file in ``folder``: the only test that also holds for root, for
     read-only mounts and for /proc (permission bits alone do not say)."""
     try:
-        fd, name = tempfile.mkstemp(dir=folder, prefix=".swarmrules-probe-")
+        fd, name = tempfile.mkstemp(dir=folder, prefix=".swarmrules-probe.", suffix=".tmp")
     except PermissionError:
         raise InputError(f"cannot write {target}: permission denied in {folder}") from None
     except OSError as exc:

@@ -10,6 +10,7 @@ from swarmrules.cli.common import add_sim_options, sim_config
 from swarmrules.cli.outputs import check_distinct, check_output_file
 from swarmrules.cli.render_cmd import add_render_options, render_options, report, write_video
 from swarmrules.observation import atomic_path, write_trajectory
+from swarmrules.search.memory import check_trajectory
 from swarmrules.synthetic import observe
 from swarmrules.trees import parse_tree
 
@@ -39,6 +40,7 @@ def run(args: argparse.Namespace) -> int:
     config = sim_config(args)
     video = render_options(args, radius=config.radius, seed=args.seed) if args.video else None
     check_output_file(args.output)
+    check_trajectory(config.ticks + 1, config.agents, 3, "this simulation")
     if video is not None:  # before anything is written
         check_output(args.video, video)
         check_distinct(args.output, args.video, sidecar_path(args.video))

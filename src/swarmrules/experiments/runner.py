@@ -13,7 +13,11 @@ negligible, small enough that an interruption loses little and the cores stay ba
 
 from __future__ import annotations
 
+import asyncio
+import concurrent.futures
 import contextlib
+import logging
+import math
 import multiprocessing
 import os
 import time
@@ -25,11 +29,15 @@ from pathlib import Path
 from swarmrules.errors import InputError
 from swarmrules.experiments.store import ResultStore
 from swarmrules.experiments.targets import BenchmarkConfig, TargetSpec
+from swarmrules.observation import locked_folder
 
 __all__ = ["RunReport", "run_benchmark", "batch_size", "default_workers", "execute"]
 
 WORKER_MODULE = "swarmrules.experiments.worker"
 CONNECT_TIMEOUT = 10.0  # seconds to reach a Dask scheduler
+DASK_TIMEOUT = 60.0  # seconds a cluster may run nothing before the run stops
+_POLL = 1.0  # seconds between two questions to an idle scheduler
+_DASK_LOGGERS = ("distributed", "tornado", "asyncio", "bokeh")
 _TRACKER_WARNING = "ignore::UserWarning:multiprocessing.resource_tracker"
 Batch = list[TargetSpec]
 
@@ -136,23 +144,128 @@ def _abandon(pool: ProcessPoolExecutor) -> None:
         process.terminate()
 
 
-def _dask(config: BenchmarkConfig, work: list[Batch], address: str) -> Iterator[dict]:
+def dask_timeout() -> float:
+    """Seconds a Dask cluster may run nothing (no worker, or its scheduler unreachable)
+    before the run stops: ``SWARMRULES_DASK_TIMEOUT``, default 60."""
+    text = os.environ.get("SWARMRULES_DASK_TIMEOUT", "")
     try:
-        from distributed import Client, as_completed
+        value = float(text) if text else DASK_TIMEOUT
+    except ValueError:
+        value = -1.0
+    if not (math.isfinite(value) and value > 0):
+        raise InputError(f"SWARMRULES_DASK_TIMEOUT must be a positive number of seconds: {text!r}")
+    return value
+
+
+@contextlib.contextmanager
+def quiet_dask(verbose: bool) -> Iterator[None]:
+    """Keep Dask's own logging (reconnection attempts, worker tracebacks) off stderr for
+    the block, unless ``verbose``: what matters reaches the user as one `error:` line."""
+    if verbose:
+        yield
+        return
+    loggers = [logging.getLogger(name) for name in _DASK_LOGGERS]
+    levels = [lg.level for lg in loggers]
+    for lg in loggers:
+        lg.setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for lg, level in zip(loggers, levels, strict=True):
+            lg.setLevel(level)
+
+
+def connect(address: str, timeout: float):
+    """A Dask client of the scheduler at ``address`` with at least one worker; InputError
+    otherwise (after ``timeout`` seconds at most)."""
+    try:
+        from distributed import Client
     except ImportError as exc:
         raise InputError(f"--scheduler needs dask distributed: {exc}") from None
-    from swarmrules.experiments import worker
-
     try:
-        client = Client(address, timeout=CONNECT_TIMEOUT)
+        client = Client(address, timeout=min(CONNECT_TIMEOUT, timeout))
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
     try:
-        futures = [client.submit(worker.run_batch, *_payload(config, b), pure=False) for b in work]
-        for future in as_completed(futures):
-            yield from future.result()
-    finally:
+        client.wait_for_workers(1, timeout=timeout)
+    except (TimeoutError, OSError) as exc:
         client.close()
+        if isinstance(exc, TimeoutError):
+            raise InputError(
+                f"no Dask workers are connected to the scheduler at {address} (waited"
+                f" {timeout:g} s); start some with 'dask worker {address}'"
+            ) from None
+        raise _lost(address) from None
+    except BaseException:
+        client.close()
+        raise
+    return client
+
+
+def _lost(address: str) -> InputError:
+    return InputError(
+        f"lost the Dask scheduler at {address}; every finished target is saved: run the same"
+        " command again to resume"
+    )
+
+
+def _workers(client, wait: float) -> int | None:
+    """Workers the scheduler knows now; None when it does not answer within ``wait``."""
+    try:
+        info = client.sync(client.scheduler.identity, callback_timeout=wait)
+    except Exception:  # any failure to talk to the scheduler is the same news
+        return None
+    return len(info.get("workers", {}))
+
+
+def _dask(
+    config: BenchmarkConfig, work: list[Batch], client, address: str, timeout: float
+) -> Iterator[dict]:
+    """Records from the cluster. Every second without a result, the scheduler is asked
+    how many workers it has; none (or no answer) for ``timeout`` seconds stops the run."""
+    from distributed import as_completed
+
+    from swarmrules.experiments import worker
+
+    try:
+        futures = [client.submit(worker.run_batch, *_payload(config, b), pure=False) for b in work]
+        pending = as_completed(futures)
+        idle = time.monotonic()
+        while not pending.is_empty():
+            done = pending.next_batch(block=False) if pending.has_ready() else []
+            for future in done:
+                yield from _result(future, address)
+            if done:
+                idle = time.monotonic()
+                continue
+            time.sleep(_POLL)
+            workers = _workers(client, _POLL)
+            if workers:
+                idle = time.monotonic()
+            elif time.monotonic() - idle > timeout:
+                if workers is None:
+                    raise _lost(address)
+                raise InputError(
+                    f"every Dask worker of the scheduler at {address} is gone (none for"
+                    f" {timeout:g} s); finished targets are saved: start workers and run"
+                    " the same command again to resume"
+                )
+    finally:
+        with contextlib.suppress(Exception):
+            client.close(timeout=2)
+
+
+def _result(future, address: str) -> list[dict]:
+    try:
+        return future.result()
+    except InputError:
+        raise
+    except (asyncio.CancelledError, concurrent.futures.CancelledError, OSError) as exc:
+        raise _lost(address) from exc
+    except Exception as exc:
+        if type(exc).__name__ in ("FutureCancelledError", "CommClosedError"):
+            raise _lost(address) from exc
+        raise
 
 
 def execute(
@@ -167,7 +280,8 @@ def execute(
     size = batch or batch_size(len(specs), workers)
     work = batches(specs, size)
     if scheduler:
-        return _dask(config, work, scheduler)
+        timeout = dask_timeout()
+        return _dask(config, work, connect(scheduler, timeout), scheduler, timeout)
     if workers <= 1 or len(specs) == 1:
         return _in_process(config, work)
     return _pool(config, work, min(workers, len(work)))
@@ -189,28 +303,33 @@ def run_benchmark(
     only: restrict this run to these target indices (the rest stay pending).
     on_start(n) is called with the number of targets to compute, on_record(record)
     after each one is saved. Raises InputError before writing anything if ``out`` holds
-    another benchmark, foreign files or damaged records.
+    another benchmark, foreign files or damaged records, if another run is writing it
+    (the folder is locked for the run), or if the Dask cluster cannot be reached.
     """
     start = time.perf_counter()
-    store = ResultStore.open(out, config)
+    ResultStore.open(out, config)  # every check that needs no lock, before the folder exists
     if config.source == "video":
         from swarmrules.experiments.worker import video_available
 
         why = video_available()
         if why:
             raise InputError(f"--from video: {why}")
-    todo = store.pending
-    if only is not None:
-        keep = set(only)
-        todo = [s for s in todo if s.index in keep]
-    if on_start:
-        on_start(len(todo))
-    store.prepare()
-    computed = 0
-    if todo:
-        for record in execute(
-            config, todo, workers=workers or default_workers(), scheduler=scheduler, batch=batch
-        ):
+    with locked_folder(out):
+        store = ResultStore.open(out, config)  # again: another run may have added records
+        todo = store.pending
+        if only is not None:
+            keep = set(only)
+            todo = [s for s in todo if s.index in keep]
+        if on_start:
+            on_start(len(todo))
+        records = iter(())
+        if todo:  # connects to a Dask cluster now: a bad address leaves no manifest behind
+            records = execute(
+                config, todo, workers=workers or default_workers(), scheduler=scheduler, batch=batch
+            )
+        store.prepare()
+        computed = 0
+        for record in records:
             store.add(record)
             computed += 1
             if on_record:

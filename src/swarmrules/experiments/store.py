@@ -10,7 +10,8 @@ Layout of DIR::
 Opening a folder checks everything before anything is written: a manifest of another
 configuration, an unreadable or inconsistent record, or any file the benchmark does not
 write is an ``InputError`` naming it, and the folder is left untouched. Left-over
-temporary files of an interrupted atomic write (``.name.XXXX.tmp.json``) are ignored.
+temporary files of an interrupted atomic write (``.name.XXXX.tmp.json``) are ignored by
+the checks and removed by the next run that writes the folder (``prepare``).
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from swarmrules.experiments.records import check_record
 from swarmrules.experiments.targets import BenchmarkConfig, TargetSpec, target_specs
 from swarmrules.observation import atomic_write
 
-__all__ = ["ResultStore", "MANIFEST_FORMAT", "OUTPUTS", "record_name"]
+__all__ = ["ResultStore", "MANIFEST_FORMAT", "OUTPUTS", "OUTPUT_FILES", "record_name"]
 
 MANIFEST_FORMAT = "swarmrules-benchmark-1"
 MANIFEST = "manifest.json"
@@ -39,6 +40,7 @@ OUTPUTS = (
     "confusion_matrix.png",
     "action_recovery.png",
 )
+OUTPUT_FILES = (MANIFEST, *OUTPUTS)  # the files a run writes at the folder's top
 _RECORD_NAME = re.compile(r"^target-(\d{5,})\.json$")
 _TEMPORARY = re.compile(r"^\..+\.tmp(\.[A-Za-z0-9]+)?$")  # atomic_path's temporary names
 
@@ -122,8 +124,14 @@ class ResultStore:
         return [self.records[i] for i in sorted(self.records)]
 
     def prepare(self) -> None:
-        """Create the folder and its manifest (the first write of a run)."""
+        """Create the folder and its manifest (the first write of a run), and remove the
+        temporary files an interrupted run left (kill -9 during an atomic write). Call it
+        holding the folder's lock: another run's temporary files would be in use."""
         (self.root / RECORDS).mkdir(parents=True, exist_ok=True)
+        for folder in (self.root, self.root / RECORDS):
+            for path in folder.iterdir():
+                if _TEMPORARY.match(path.name) and path.is_file():
+                    path.unlink(missing_ok=True)
         if not self.exists:
             manifest = {
                 "format": MANIFEST_FORMAT,

@@ -194,7 +194,9 @@ def open_writer(path: Path, final: Path, fourcc: str, fps: float, size: tuple[in
 def probe_writer(final: Path, fourcc: str) -> None:
     """Raise InputError now if OpenCV cannot write ``fourcc`` into ``final``'s folder: a
     16 x 16 writer is opened on a temporary file and removed again."""
-    fd, name = tempfile.mkstemp(dir=final.parent, prefix=".swarmrules-probe-", suffix=final.suffix)
+    fd, name = tempfile.mkstemp(
+        dir=final.parent, prefix=".swarmrules-probe.", suffix=f".tmp{final.suffix}"
+    )
     os.close(fd)
     try:
         open_writer(Path(name), final, fourcc, 10.0, (16, 16)).release()
