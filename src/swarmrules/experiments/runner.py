@@ -37,7 +37,6 @@ WORKER_MODULE = "swarmrules.experiments.worker"
 CONNECT_TIMEOUT = 10.0  # seconds to reach a Dask scheduler
 DASK_TIMEOUT = 60.0  # seconds a cluster may run nothing before the run stops
 _POLL = 1.0  # seconds between two questions to an idle scheduler
-_DASK_LOGGERS = ("distributed", "tornado", "asyncio", "bokeh")
 _TRACKER_WARNING = "ignore::UserWarning:multiprocessing.resource_tracker"
 Batch = list[TargetSpec]
 
@@ -164,15 +163,14 @@ def quiet_dask(verbose: bool) -> Iterator[None]:
     if verbose:
         yield
         return
-    loggers = [logging.getLogger(name) for name in _DASK_LOGGERS]
-    levels = [lg.level for lg in loggers]
-    for lg in loggers:
-        lg.setLevel(logging.CRITICAL + 1)
+    # distributed configures a level per child logger (distributed.client, ...), so one
+    # switch for every logger is the only reliable one; swarmrules itself does not log.
+    previous = logging.root.manager.disable
+    logging.disable(logging.CRITICAL)
     try:
         yield
     finally:
-        for lg, level in zip(loggers, levels, strict=True):
-            lg.setLevel(level)
+        logging.disable(previous)
 
 
 def connect(address: str, timeout: float):
