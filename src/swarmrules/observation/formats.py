@@ -80,6 +80,7 @@ import numpy as np
 from swarmrules.errors import InputError, excerpt, excerpts
 from swarmrules.observation.atomic import atomic_write
 from swarmrules.observation.trajectory import Trajectory, check_arena, check_scale
+from swarmrules.resources import budget_bytes, gigabytes
 
 __all__ = [
     "check_regular_file",
@@ -261,7 +262,49 @@ def _scalar(path: Path, value: Any, what: str) -> float:
 # ----------------------------------------------------------------------------- readers
 
 
+def _header_bytes(fh: IO[bytes]) -> int:
+    """Bytes the array of an open .npy stream declares (0 for object arrays or when
+    the header cannot be read: the loader then gives its own error)."""
+    try:
+        version = np.lib.format.read_magic(fh)
+        if version == (1, 0):
+            shape, _, dtype = np.lib.format.read_array_header_1_0(fh)
+        else:  # 2.0; 3.0 differs only in the header's text encoding
+            shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
+    except Exception:  # a damaged header: np.load reports it
+        return 0
+    if dtype.hasobject:
+        return 0
+    return math.prod(shape) * dtype.itemsize
+
+
+def _check_declared_size(path: Path, declared: int) -> None:
+    """Refuse, before decompressing anything, arrays that exceed the memory budget (a zip
+    bomb declares gigabytes of zeros in a few kilobytes)."""
+    budget = budget_bytes()
+    if declared > budget:
+        raise InputError(
+            f"{path}: its arrays declare {gigabytes(declared)}, more than the"
+            f" {gigabytes(budget)} memory budget (SWARMRULES_MEMORY_GB)"
+        )
+
+
+def _npz_declared_bytes(path: Path) -> int:
+    total = 0
+    try:
+        with zipfile.ZipFile(path) as z:
+            for info in z.infolist():
+                if info.filename.endswith(".npy"):
+                    with z.open(info) as fh:
+                        total += _header_bytes(fh)
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError, NotImplementedError):
+        return 0  # np.load gives the error
+    return total
+
+
 def _load_npz_arrays(path: Path, allow_pickle: bool) -> dict[str, np.ndarray]:
+    _check_declared_size(path, _npz_declared_bytes(path))
+
     def load(pickles: bool) -> dict[str, np.ndarray]:
         with np.load(path, allow_pickle=pickles) as z:
             return {k: z[k] for k in z.files}
@@ -350,6 +393,8 @@ def _read_npy_object(path: Path, allow_pickle: bool) -> Any:
                 dtype = None  # format 3.0: find out by trying
     except (ValueError, OSError, EOFError, SyntaxError) as exc:
         raise InputError(f"{path}: not a readable .npy file ({exc})") from None
+    with open(path, "rb") as fh:
+        _check_declared_size(path, _header_bytes(fh))
     pickled = dtype is not None and dtype.hasobject
     if not pickled:
         try:

@@ -10,51 +10,26 @@ its batches to the budget that is left (``runs_per_batch``): a batch split in tw
 the same numbers bit for bit (batch equals loop). What does not fit even one run at a
 time is refused before anything is computed, with the estimate in the message.
 
-The budget is ``SWARMRULES_MEMORY_GB`` gibibytes (default 3, so that the whole process,
-Python and numba included, stays under 4 GB).
+The budget is ``swarmrules.resources.budget_bytes()`` (``SWARMRULES_MEMORY_GB``, 3 GB).
 """
 
 from __future__ import annotations
 
-import math
-import os
-
 from swarmrules.errors import InputError
+from swarmrules.resources import budget_bytes, gigabytes
 
 __all__ = [
-    "DEFAULT_BUDGET_GB",
-    "budget_bytes",
     "extraction_floor",
     "run_bytes",
     "runs_per_batch",
     "check_extraction",
     "check_trajectory",
-    "gigabytes",
 ]
 
-DEFAULT_BUDGET_GB = 3.0
 _F8 = 8  # bytes of a float64
 _CHANNELS = 9
 _OBS_COPIES = 4  # as read, cleaned, resampled, and a contiguous copy for the metrics
 _BASE = 300 * 2**20  # the interpreter, numpy, numba and their compiled code
-
-
-def gigabytes(n: float) -> str:
-    return f"{n / 2**30:.1f} GB"
-
-
-def budget_bytes() -> int:
-    """The memory budget in bytes (``SWARMRULES_MEMORY_GB``, default 3)."""
-    text = os.environ.get("SWARMRULES_MEMORY_GB", "")
-    try:
-        gb = float(text) if text else DEFAULT_BUDGET_GB
-    except ValueError:
-        raise InputError(
-            f"SWARMRULES_MEMORY_GB must be a number of gigabytes, got {text!r}"
-        ) from None
-    if not (math.isfinite(gb) and gb > 0):
-        raise InputError(f"SWARMRULES_MEMORY_GB must be a positive number, got {text!r}")
-    return int(gb * 2**30)
 
 
 def run_bytes(frames: int, agents: int) -> int:
