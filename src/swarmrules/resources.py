@@ -19,7 +19,7 @@ DEFAULT_BUDGET_GB = 3.0
 
 
 def gigabytes(n: float) -> str:
-    return f"{n / 2**30:.1f} GB"
+    return f"{n / 2**30:.2f} GB"
 
 
 def budget_bytes() -> int:

@@ -11,7 +11,6 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from swarmrules.cli.main import main
@@ -86,8 +85,3 @@ def cli_subprocess():
         "-c",
         "import sys; from swarmrules.cli.main import main; sys.exit(main(sys.argv[1:]))",
     ]
-
-
-def write_npz(path, positions, **extra):
-    np.savez(path, positions=positions, dt=1.0, arena=np.array([8.0, 8.0]), **extra)
-    return path

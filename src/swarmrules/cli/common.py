@@ -11,6 +11,8 @@ from tqdm import tqdm
 
 from swarmrules.cli.args import positive_float, positive_int
 from swarmrules.config import SimConfig, default_replicates
+from swarmrules.errors import InputError
+from swarmrules.metrics.kernels import MAX_AGENTS
 from swarmrules.observation import Trajectory, atomic_write, read_trajectory
 
 __all__ = [
@@ -119,7 +121,9 @@ def sim_config(args: argparse.Namespace) -> SimConfig:
 
 
 def load_trajectory(args: argparse.Namespace, path: str | None = None) -> Trajectory:
-    return read_trajectory(
+    """The input trajectory, refused at once if it has more agents than can be measured
+    (before cleaning it, which takes long for that many agents and warns)."""
+    traj = read_trajectory(
         path or args.input,
         dt=args.dt,
         fps=args.fps,
@@ -127,6 +131,11 @@ def load_trajectory(args: argparse.Namespace, path: str | None = None) -> Trajec
         arena=tuple(args.arena) if args.arena else None,
         allow_pickle=args.allow_pickle,
     )
+    if traj.agents > MAX_AGENTS:
+        raise InputError(
+            f"{path or args.input} holds {traj.agents} agents; at most {MAX_AGENTS} can be measured"
+        )
+    return traj
 
 
 def write_json(path: Path, data: dict) -> None:
