@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from swarmrules.errors import InputError
 
-__all__ = ["SimConfig", "SearchConfig", "config_dict"]
+__all__ = ["BOUNDARIES", "SimConfig", "SearchConfig", "config_dict"]
 
 
 def _check(name: str, value: float, lo: float, hi: float, *, open_lo: bool = False) -> None:
@@ -16,6 +16,9 @@ def _check(name: str, value: float, lo: float, hi: float, *, open_lo: bool = Fal
     if bad:
         bracket = "(" if open_lo else "["
         raise InputError(f"{name} must be in {bracket}{lo}, {hi}], got {value}")
+
+
+BOUNDARIES = ("walls", "periodic")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -34,6 +37,9 @@ class SimConfig:
     # ticks move agents without overlap (docs/model.md, Collisions)
     relax_passes: int = 50
     overlap_tolerance: float = 0.01
+    # "walls": solid walls, positions kept in [r, W - r]; "periodic": a torus, positions
+    # wrap onto [0, W) x [0, H) and neighbours are minimum images (docs/model.md)
+    boundary: str = "walls"
 
     def __post_init__(self) -> None:
         w, h = self.arena
@@ -46,6 +52,8 @@ class SimConfig:
         _check("tick", self.tick, 0.0, 1e4, open_lo=True)
         _check("ticks", self.ticks, 1, 1_000_000)
         _check("relax_passes", self.relax_passes, 0, 10_000)
+        if self.boundary not in BOUNDARIES:
+            raise InputError(f"boundary must be 'walls' or 'periodic', got {self.boundary!r}")
         if not self.perception_range > 0:
             raise InputError(f"perception_range must be > 0, got {self.perception_range}")
         area_needed = self.agents * (2 * self.radius) ** 2
