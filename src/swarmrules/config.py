@@ -54,12 +54,25 @@ class SimConfig:
         _check("relax_passes", self.relax_passes, 0, 10_000)
         if self.boundary not in BOUNDARIES:
             raise InputError(f"boundary must be 'walls' or 'periodic', got {self.boundary!r}")
+        if self.boundary == "periodic":
+            self._check_torus(min(w, h))
         if not self.perception_range > 0:
             raise InputError(f"perception_range must be > 0, got {self.perception_range}")
         area_needed = self.agents * (2 * self.radius) ** 2
         if area_needed > 0.7 * w * h:
             raise InputError(
                 f"{self.agents} agents of radius {self.radius} m do not fit in a {w} x {h} m arena"
+            )
+
+    def _check_torus(self, side: float) -> None:
+        """Minimum images are the nearest copies only for reaches under half the arena."""
+        reach = max(self.sensing_distance, 2 * self.radius + self.speed * self.tick)
+        if reach >= side / 2:
+            raise InputError(
+                f"a periodic arena needs the sensing distance ({self.sensing_distance:g} m) "
+                f"and a disc's reach in one tick (2 x radius + speed x tick = "
+                f"{2 * self.radius + self.speed * self.tick:g} m) below half its side "
+                f"({side / 2:g} m)"
             )
 
     @property

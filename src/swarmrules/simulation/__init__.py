@@ -6,6 +6,7 @@ from swarmrules.simulation.simulate import (
     random_initial_positions,
     simulate,
     simulate_trees,
+    wrap_positions,
 )
 
 __all__ = [
@@ -14,4 +15,5 @@ __all__ = [
     "random_initial_positions",
     "simulate",
     "simulate_trees",
+    "wrap_positions",
 ]

@@ -59,9 +59,11 @@ __all__ = [
     "collide",
     "inside",
     "max_overlap",
+    "circular_mean",
     "step",
     "simulate_one",
     "simulate_batch",
+    "simulate_batch_periodic",
 ]
 
 # Leaf codes: the order of swarmrules.trees.actions.ACTIONS (checked by the tests).
@@ -112,6 +114,45 @@ _C6 = -1.13596475577881948265e-11
 _jit = numba.njit(cache=True, error_model="numpy", _nrt=False)
 _inline = numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 _allocating = numba.njit(cache=True, error_model="numpy")
+
+
+# ------------------------------------------------------------------------ boundaries
+#
+# ``period`` is None (solid walls) or the tuple (W, H) of a periodic arena (a torus).
+# The kernels below take it as their last argument: numba compiles one version per
+# type, and in the walls version (None) every ``period is None`` test is decided at
+# compile time, so its arithmetic is the walls simulator's own, bit for bit and as fast.
+# On a torus every displacement between two agents is the minimum image (each component
+# brought into [-L/2, L/2]) and positions are wrapped onto [0, W) x [0, H).
+
+
+@_inline
+def _image(d, period, axis):
+    """The minimum image of a displacement component ``d`` along ``axis`` (0: x, 1: y);
+    ``d`` itself with walls. Valid for |d| < 1.5 L (positions in [0, L), short moves)."""
+    if period is None:
+        return d
+    length = period[axis]
+    half = 0.5 * length
+    return d - length if d > half else (d + length if d < -half else d)
+
+
+@_inline
+def _wrap(v, period, axis):
+    """A coordinate brought onto [0, L) (unchanged when already there)."""
+    length = period[axis]
+    if 0.0 <= v < length:
+        return v
+    w = v - length * math.floor(v / length)
+    return w - length if w >= length else w + 0.0  # + 0.0: never -0.0
+
+
+@_inline
+def _place(v, lo, hi, period, axis):
+    """A new coordinate: clamped to [lo, hi] with walls, wrapped on a torus."""
+    if period is None:
+        return min(max(v, lo), hi)
+    return _wrap(v, period, axis)
 
 
 # --------------------------------------------------------------------------- actions
@@ -182,7 +223,7 @@ def split_axes(pos, work):
 
 
 @_jit
-def separation_sums(xs, ys, n, d_sense2, sep_x, sep_y):
+def separation_sums(xs, ys, n, d_sense2, sep_x, sep_y, period=None):
     """Every agent's sum of the unit vectors from the agents within sensing distance
     towards it: one pass over the pairs i < j, so that the square root and divisions are
     paid for near pairs only (most are not). Every agent's terms are added in increasing
@@ -196,8 +237,8 @@ def separation_sums(xs, ys, n, d_sense2, sep_x, sep_y):
         sx = sep_x[i]
         sy = sep_y[i]
         for j in range(i + 1, n):
-            dx = xi - xs[j]
-            dy = yi - ys[j]
+            dx = _image(xi - xs[j], period, 0)
+            dy = _image(yi - ys[j], period, 1)
             d2 = dx * dx + dy * dy
             if d2 <= d_sense2 and d2 >= _COINCIDENT2:
                 d = math.sqrt(d2)
@@ -217,8 +258,9 @@ def separation_sums(xs, ys, n, d_sense2, sep_x, sep_y):
 
 
 @_jit
-def seen_sums(xs, ys, n, perc2, seen_x, seen_y, seen_n):
-    """Every agent's sum of the positions, and count, of the others within perception."""
+def seen_sums(xs, ys, n, perc2, seen_x, seen_y, seen_n, period=None):
+    """Every agent's sum of the positions, and count, of the others within perception
+    (on a torus, of their images nearest to the agent)."""
     seen_x[:] = 0.0
     seen_y[:] = 0.0
     seen_n[:] = 0.0
@@ -226,16 +268,22 @@ def seen_sums(xs, ys, n, perc2, seen_x, seen_y, seen_n):
         xj = xs[j]
         yj = ys[j]
         for i in range(xs.shape[0]):
-            dx = xs[i] - xj
-            dy = ys[i] - yj
+            dx = _image(xs[i] - xj, period, 0)
+            dy = _image(ys[i] - yj, period, 1)
             seen = (dx * dx + dy * dy <= perc2) & (i != j)
-            seen_x[i] = seen_x[i] + xj if seen else seen_x[i]
-            seen_y[i] = seen_y[i] + yj if seen else seen_y[i]
+            if period is None:
+                ix = xj
+                iy = yj
+            else:
+                ix = xs[i] - dx
+                iy = ys[i] - dy
+            seen_x[i] = seen_x[i] + ix if seen else seen_x[i]
+            seen_y[i] = seen_y[i] + iy if seen else seen_y[i]
             seen_n[i] = seen_n[i] + 1.0 if seen else seen_n[i]
 
 
 @_jit
-def nearest(xs, ys, n, perc2, near_d2, near_x, near_y):
+def nearest(xs, ys, n, perc2, near_d2, near_x, near_y, period=None):
     """Every agent's nearest other agent within perception: squared distance (inf if
     none) and offset towards it; ties go to the lower index."""
     near_d2[:] = np.inf
@@ -243,8 +291,8 @@ def nearest(xs, ys, n, perc2, near_d2, near_x, near_y):
         xj = xs[j]
         yj = ys[j]
         for i in range(xs.shape[0]):
-            dx = xj - xs[i]
-            dy = yj - ys[i]
+            dx = _image(xj - xs[i], period, 0)
+            dy = _image(yj - ys[i], period, 1)
             d2 = dx * dx + dy * dy
             closer = (d2 <= perc2) & (d2 < near_d2[i]) & (i != j)
             near_d2[i] = d2 if closer else near_d2[i]
@@ -315,7 +363,7 @@ def add_random(cos_h, sin_h, n_r, vx, vy):
 
 
 @_jit
-def desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work):
+def desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work, period=None):
     """Every agent's summed leaf vector at this tick into work rows _VX, _VY, from the
     positions of the n agents in rows _X, _Y (``split_axes``), their totals ``tx``,
     ``ty`` and the action counts of its tree (``tree_counts``). Each action adds its term
@@ -328,18 +376,18 @@ def desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work):
     vy[:] = 0.0
     if counts[AGGREGATION] > 0 or counts[DISPERSION] > 0:
         seen = (work[_SEEN_X], work[_SEEN_Y], work[_SEEN_N])
-        if perc2 == np.inf:
+        if perc2 == np.inf and period is None:
             others_sums(xs, ys, n, tx, ty, *seen)
         else:
-            seen_sums(xs, ys, n, perc2, *seen)
+            seen_sums(xs, ys, n, perc2, *seen, period)
         add_aggregation(xs, ys, *seen, counts[AGGREGATION], counts[DISPERSION], vx, vy)
     if counts[SEPARATION] > 0:
         sep = (work[_SEP_X], work[_SEP_Y])
-        separation_sums(xs, ys, n, d_sense2, *sep)
+        separation_sums(xs, ys, n, d_sense2, *sep, period)
         add_separation(*sep, counts[SEPARATION], vx, vy)
     if counts[CLUSTERING] > 0:
         near = (work[_NEAR_D2], work[_NEAR_X], work[_NEAR_Y])
-        nearest(xs, ys, n, perc2, *near)
+        nearest(xs, ys, n, perc2, *near, period)
         add_clustering(*near, counts[CLUSTERING], vx, vy)
     if counts[RANDOM] > 0:
         add_random(cos_h, sin_h, counts[RANDOM], vx, vy)
@@ -350,13 +398,13 @@ def desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work):
 
 
 @_jit
-def desired_into(counts, pos, cos_h, sin_h, d_sense2, perc2, work, vectors):
+def desired_into(counts, pos, cos_h, sin_h, d_sense2, perc2, work, vectors, period=None):
     """Every agent's summed leaf vector at this tick into vectors (N, 2) (see
     ``desired_rows``); ``work`` is scratch (WORK_ROWS, M >= N), ``cos_h`` and ``sin_h``
     (M,)."""
     split_axes(pos, work)
     tx, ty = totals(pos)
-    desired_rows(counts, pos.shape[0], cos_h, sin_h, d_sense2, perc2, tx, ty, work)
+    desired_rows(counts, pos.shape[0], cos_h, sin_h, d_sense2, perc2, tx, ty, work, period)
     for i in range(pos.shape[0]):
         vectors[i, 0] = work[_VX, i]
         vectors[i, 1] = work[_VY, i]
@@ -417,13 +465,14 @@ def heading_units(headings, cos_h, sin_h):
 
 
 @_jit
-def clamp(pos, radius, width, height):
-    """Keep every centre inside [r, W - r] x [r, H - r]."""
+def clamp(pos, radius, width, height, period=None):
+    """Keep every centre inside [r, W - r] x [r, H - r] (walls) or on [0, W) x [0, H)
+    (torus)."""
     hi_x = width - radius
     hi_y = height - radius
     for i in range(pos.shape[0]):
-        pos[i, 0] = min(max(pos[i, 0], radius), hi_x)
-        pos[i, 1] = min(max(pos[i, 1], radius), hi_y)
+        pos[i, 0] = _place(pos[i, 0], radius, hi_x, period, 0)
+        pos[i, 1] = _place(pos[i, 1], radius, hi_y, period, 1)
 
 
 @_jit
@@ -434,15 +483,15 @@ def _pair_direction(i, j, n):
 
 
 @_jit
-def _relax_pass(pos, diameter):
+def _relax_pass(pos, diameter, period=None):
     """One Gauss-Seidel pass over pairs i < j; returns the largest overlap it met."""
     n = pos.shape[0]
     diam2 = diameter * diameter
     worst = 0.0
     for i in range(n - 1):
         for j in range(i + 1, n):
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
+            dx = _image(pos[j, 0] - pos[i, 0], period, 0)
+            dy = _image(pos[j, 1] - pos[i, 1], period, 1)
             d2 = dx * dx + dy * dy
             if d2 >= diam2:
                 continue
@@ -463,13 +512,13 @@ def _relax_pass(pos, diameter):
 
 
 @_jit
-def relax(pos, radius, width, height, passes, tolerance):
+def relax(pos, radius, width, height, passes, tolerance, period=None):
     """Up to ``passes`` relaxation passes, each followed by clamping to the walls; stops
     once a pass meets no overlap of ``tolerance`` or more. True when it got there."""
     diameter = 2.0 * radius
     for _ in range(passes):
-        worst = _relax_pass(pos, diameter)
-        clamp(pos, radius, width, height)
+        worst = _relax_pass(pos, diameter, period)
+        clamp(pos, radius, width, height, period)
         if worst < tolerance:
             return True
     return False
@@ -491,52 +540,52 @@ def sort_front_first(keys, order):
 
 
 @_inline
-def _stuck(xs, ys, j, ax, ay, ex, ey, reach2):
+def _stuck(xs, ys, j, ax, ay, ex, ey, reach2, period):
     """Whether moving from (ax, ay) along (ex, ey) approaches agent j while touching it
     (a contact at the very start of the path)."""
-    wx = ax - xs[j]
-    wy = ay - ys[j]
+    wx = _image(ax - xs[j], period, 0)
+    wy = _image(ay - ys[j], period, 1)
     return (wx * ex + wy * ey < 0.0) & (wx * wx + wy * wy - reach2 <= 0.0)
 
 
 @_inline
-def _first_stuck(xs, ys, i, below, ax, ay, ex, ey, reach2):
+def _first_stuck(xs, ys, i, below, ax, ay, ex, ey, reach2, period):
     """The lowest index j < ``below``, other than i, that agent i is stuck against (see
     ``_stuck``), or -1. There rarely is one: a test without branches over all lanes (it
     vectorises) comes first."""
     some = False
     for j in range(xs.shape[0]):
-        some |= (j < below) & (j != i) & _stuck(xs, ys, j, ax, ay, ex, ey, reach2)
+        some |= (j < below) & (j != i) & _stuck(xs, ys, j, ax, ay, ex, ey, reach2, period)
     if some:
         for j in range(below):
-            if j != i and _stuck(xs, ys, j, ax, ay, ex, ey, reach2):
+            if j != i and _stuck(xs, ys, j, ax, ay, ex, ey, reach2, period):
                 return j
     return -1
 
 
 @_inline
-def _approach(xs, ys, j, ax, ay, ex, ey, ee, reach2):
+def _approach(xs, ys, j, ax, ay, ex, ey, ee, reach2, period):
     """The quadratic of agent i's path from (ax, ay) along (ex, ey) against agent j:
     half its linear coefficient (< 0: approaching j), its constant (<= 0: touching or
     overlapping j already) and its discriminant over 4 (<= 0: the path passes j by)."""
-    wx = ax - xs[j]
-    wy = ay - ys[j]
+    wx = _image(ax - xs[j], period, 0)
+    wy = _image(ay - ys[j], period, 1)
     half_b = wx * ex + wy * ey
     c = wx * wx + wy * wy - reach2
     return half_b, c, half_b * half_b - ee * c
 
 
 @_inline
-def _touch_time(xs, ys, j, ax, ay, ex, ey, ee, reach2):
+def _touch_time(xs, ys, j, ax, ay, ex, ey, ee, reach2, period):
     """The fraction of the path at which it first touches agent j, 2.0 if never (its
     smaller root, computed stably; 0 if touching already)."""
-    half_b, c, disc = _approach(xs, ys, j, ax, ay, ex, ey, ee, reach2)
+    half_b, c, disc = _approach(xs, ys, j, ax, ay, ex, ey, ee, reach2, period)
     t = c / (math.sqrt(max(disc, 0.0)) - half_b)
     return max(t, 0.0) if (half_b < 0.0 and disc > 0.0) else 2.0
 
 
 @_inline
-def _maybe_sooner(xs, ys, i, hint, lam, ax, ay, ex, ey, ee, reach2):
+def _maybe_sooner(xs, ys, i, hint, lam, ax, ay, ex, ey, ee, reach2, period):
     """Whether an agent other than ``hint`` might be touched at a time <= ``lam``, from a
     bound without square root nor division (b is ``half_b``). For c > 0 the discriminant
     is at most b², so the denominator of ``_touch_time`` at most 2 |b| and the time at
@@ -545,14 +594,14 @@ def _maybe_sooner(xs, ys, i, hint, lam, ax, ay, ex, ey, ee, reach2):
     bound = 2.0 * lam * (1.0 + 1e-6)
     some = False
     for j in range(xs.shape[0]):
-        half_b, c, disc = _approach(xs, ys, j, ax, ay, ex, ey, ee, reach2)
+        half_b, c, disc = _approach(xs, ys, j, ax, ay, ex, ey, ee, reach2, period)
         near = (half_b < 0.0) & (disc > 0.0) & (c <= bound * -half_b)
         some |= near & (j != i) & (j != hint)
     return some
 
 
 @_inline
-def _first_contact(xs, ys, times, i, ax, ay, ex, ey, reach2, hint):
+def _first_contact(xs, ys, times, i, ax, ay, ex, ey, reach2, hint, period=None):
     """How far (a fraction of (ex, ey)) agent i can travel from (ax, ay) before it
     touches another agent, and which one (-1 if none; the lowest index on a tie).
     Agents it is moving away from never stop it, even when already touching.
@@ -564,14 +613,15 @@ def _first_contact(xs, ys, times, i, ax, ay, ex, ey, reach2, hint):
     vectorise); ``times`` is scratch (M,)."""
     ee = ex * ex + ey * ey
     if hint >= 0 and hint != i:
-        if _stuck(xs, ys, hint, ax, ay, ex, ey, reach2):
-            lower = _first_stuck(xs, ys, i, hint, ax, ay, ex, ey, reach2)
+        if _stuck(xs, ys, hint, ax, ay, ex, ey, reach2, period):
+            lower = _first_stuck(xs, ys, i, hint, ax, ay, ex, ey, reach2, period)
             return 0.0, (hint if lower < 0 else lower)
-        lam = _touch_time(xs, ys, hint, ax, ay, ex, ey, ee, reach2)
-        if lam < 1.0 and not _maybe_sooner(xs, ys, i, hint, lam, ax, ay, ex, ey, ee, reach2):
+        lam = _touch_time(xs, ys, hint, ax, ay, ex, ey, ee, reach2, period)
+        sooner = _maybe_sooner(xs, ys, i, hint, lam, ax, ay, ex, ey, ee, reach2, period)
+        if lam < 1.0 and not sooner:
             return lam, hint
     for j in range(xs.shape[0]):
-        times[j] = _touch_time(xs, ys, j, ax, ay, ex, ey, ee, reach2)
+        times[j] = _touch_time(xs, ys, j, ax, ay, ex, ey, ee, reach2, period)
     times[i] = 2.0
     # The times are >= +0.0, so their bits order them as integers, whose minimum
     # vectorises; the first index holding it is the lowest on a tie.
@@ -588,38 +638,39 @@ def _first_contact(xs, ys, times, i, ax, ay, ex, ey, reach2, hint):
 
 
 @_inline
-def _overlapped(xs, ys, i, x, y, reach2, hint, find):
+def _overlapped(xs, ys, i, x, y, reach2, hint, find, period):
     """An agent that agent i centred at (x, y) would overlap, or -1 if there is none.
 
     ``hint`` (an index or -1) is tried first; then one branch-free loop tells whether
     there is an overlap (it vectorises), and only when there is one, and ``find`` asks
     for it, is it looked for (otherwise M is returned)."""
     if hint >= 0 and hint != i:
-        dx = x - xs[hint]
-        dy = y - ys[hint]
+        dx = _image(x - xs[hint], period, 0)
+        dy = _image(y - ys[hint], period, 1)
         if dx * dx + dy * dy < reach2:
             return hint
     some = False
     for j in range(xs.shape[0]):
-        dx = x - xs[j]
-        dy = y - ys[j]
+        dx = _image(x - xs[j], period, 0)
+        dy = _image(y - ys[j], period, 1)
         some |= (dx * dx + dy * dy < reach2) & (j != i)
     if not some:
         return -1
     if not find:
         return xs.shape[0]
     for j in range(xs.shape[0]):
-        dx = x - xs[j]
-        dy = y - ys[j]
+        dx = _image(x - xs[j], period, 0)
+        dy = _image(y - ys[j], period, 1)
         if j != i and dx * dx + dy * dy < reach2:
             return j
     return -1
 
 
 @_inline
-def _move_agent(xs, ys, times, hints, dest, i, radius, width, height):
+def _move_agent(xs, ys, times, hints, dest, i, radius, width, height, period):
     """Carry out agent i's move from (xs[i], ys[i]) to (dest[0, i], dest[1, i])
-    (inside the walls).
+    (inside the walls; on a torus, not yet wrapped: the agent lands on its wrapped
+    image).
 
     A free destination is taken. Otherwise the agent travels along its path until the
     first contact, then slides along the tangent of the disc touched for the rest of its
@@ -633,23 +684,20 @@ def _move_agent(xs, ys, times, hints, dest, i, radius, width, height):
     ey = dest[1, i] - ay
     if ex == 0.0 and ey == 0.0:
         return
-    if _overlapped(xs, ys, i, dest[0, i], dest[1, i], reach2, hints[0, i], False) < 0:
-        xs[i] = dest[0, i]
-        ys[i] = dest[1, i]
+    if _overlapped(xs, ys, i, dest[0, i], dest[1, i], reach2, hints[0, i], False, period) < 0:
+        _land(xs, ys, i, dest[0, i], dest[1, i], period)
         return
-    lam, hit = _first_contact(xs, ys, times, i, ax, ay, ex, ey, reach2, hints[0, i])
+    lam, hit = _first_contact(xs, ys, times, i, ax, ay, ex, ey, reach2, hints[0, i], period)
     if hit < 0:  # overlapping already at the start, and moving away: go on
-        xs[i] = dest[0, i]
-        ys[i] = dest[1, i]
+        _land(xs, ys, i, dest[0, i], dest[1, i], period)
         return
     hints[0, i] = hit
     px = ax + lam * ex
     py = ay + lam * ey
-    xs[i] = px
-    ys[i] = py
     # slide: the rest of the displacement without its component towards the disc hit
-    nx = px - xs[hit]
-    ny = py - ys[hit]
+    nx = _image(px - xs[hit], period, 0)
+    ny = _image(py - ys[hit], period, 1)
+    _land(xs, ys, i, px, py, period)
     nn = nx * nx + ny * ny
     if nn < _COINCIDENT2:
         return
@@ -658,14 +706,25 @@ def _move_agent(xs, ys, times, hints, dest, i, radius, width, height):
     into = (rx * nx + ry * ny) / nn - _SLIDE_CLEARANCE
     if into >= 0.0:
         return
-    sx = min(max(px + rx - into * nx, radius), width - radius)
-    sy = min(max(py + ry - into * ny, radius), height - radius)
-    block = _overlapped(xs, ys, i, sx, sy, reach2, hints[1, i], True)
+    sx = _place(px + rx - into * nx, radius, width - radius, period, 0)
+    sy = _place(py + ry - into * ny, radius, height - radius, period, 1)
+    block = _overlapped(xs, ys, i, sx, sy, reach2, hints[1, i], True, period)
     if block < 0:
         xs[i] = sx
         ys[i] = sy
     else:
         hints[1, i] = block
+
+
+@_inline
+def _land(xs, ys, i, x, y, period):
+    """Agent i's new centre: (x, y), wrapped onto the torus."""
+    if period is None:
+        xs[i] = x
+        ys[i] = y
+    else:
+        xs[i] = _wrap(x, period, 0)
+        ys[i] = _wrap(y, period, 1)
 
 
 @_jit
@@ -677,7 +736,20 @@ def lane_width(n):
 
 @_jit
 def collide(
-    pos, prev, dest, keys, order, lanes, hints, radius, width, height, passes, tolerance, clean
+    pos,
+    prev,
+    dest,
+    keys,
+    order,
+    lanes,
+    hints,
+    radius,
+    width,
+    height,
+    passes,
+    tolerance,
+    clean,
+    period=None,
 ):
     """Carry out the moves from ``prev`` (N, 2) to ``dest`` (2, M) (inside the walls) one
     agent at a time, front first, writing ``pos``. ``clean`` tells that ``prev`` has no
@@ -696,36 +768,42 @@ def collide(
         xs[i] = np.inf
         ys[i] = np.inf
     for a in range(n):
-        _move_agent(xs, ys, times, hints, dest, order[a], radius, width, height)
+        _move_agent(xs, ys, times, hints, dest, order[a], radius, width, height, period)
     for i in range(n):
         pos[i, 0] = xs[i]
         pos[i, 1] = ys[i]
     if clean:
         return True
-    return relax(pos, radius, width, height, passes, tolerance)
+    return relax(pos, radius, width, height, passes, tolerance, period)
 
 
 @_jit
-def inside(pos, radius, width, height):
-    """Whether every centre is inside [r, W - r] x [r, H - r]."""
+def inside(pos, radius, width, height, period=None):
+    """Whether every centre is inside [r, W - r] x [r, H - r] (on [0, W) x [0, H) on a
+    torus)."""
+    lo = radius if period is None else 0.0
     for i in range(pos.shape[0]):
         x = pos[i, 0]
         y = pos[i, 1]
-        if not (radius <= x <= width - radius and radius <= y <= height - radius):
+        if period is None:
+            ok = radius <= x <= width - radius and radius <= y <= height - radius
+        else:
+            ok = lo <= x < width and lo <= y < height
+        if not ok:
             return False
     return True
 
 
 @_jit
-def max_overlap(pos, radius):
+def max_overlap(pos, radius, period=None):
     """Largest pairwise overlap 2r - d (0 when no pair overlaps)."""
     n = pos.shape[0]
     diameter = 2.0 * radius
     worst = 0.0
     for i in range(n - 1):
         for j in range(i + 1, n):
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
+            dx = _image(pos[j, 0] - pos[i, 0], period, 0)
+            dy = _image(pos[j, 1] - pos[i, 1], period, 1)
             worst = max(worst, diameter - math.sqrt(dx * dx + dy * dy))
     return worst
 
@@ -742,8 +820,9 @@ def _same(a, b):
 
 
 @_jit
-def _moves(xs, ys, vx, vy, gx, gy, speed, tick, walls, keys, dest_x, dest_y):
-    """Destinations and keys of ``step`` from the positions, summed vectors and centroid."""
+def _moves(xs, ys, vx, vy, gx, gy, speed, tick, walls, keys, dest_x, dest_y, period):
+    """Destinations and keys of ``step`` from the positions, summed vectors and centroid
+    (on a torus the destinations are not wrapped: ``collide`` wraps where agents land)."""
     lo, hi_x, hi_y = walls
     for i in range(xs.shape[0]):
         sx = vx[i]
@@ -752,31 +831,64 @@ def _moves(xs, ys, vx, vy, gx, gy, speed, tick, walls, keys, dest_x, dest_y):
         move = norm >= MIN_NORM
         dx = (speed * sx / norm) * tick if move else 0.0
         dy = (speed * sy / norm) * tick if move else 0.0
-        keys[i] = (xs[i] - gx) * dx + (ys[i] - gy) * dy
-        dest_x[i] = min(max(xs[i] + dx, lo), hi_x)
-        dest_y[i] = min(max(ys[i] + dy, lo), hi_y)
+        keys[i] = _image(xs[i] - gx, period, 0) * dx + _image(ys[i] - gy, period, 1) * dy
+        if period is None:
+            dest_x[i] = min(max(xs[i] + dx, lo), hi_x)
+            dest_y[i] = min(max(ys[i] + dy, lo), hi_y)
+        else:
+            dest_x[i] = xs[i] + dx
+            dest_y[i] = ys[i] + dy
 
 
 @_jit
-def step(counts, prev, dest, keys, cos_h, sin_h, speed, tick, d_sense2, perc2, work, walls):
+def circular_mean(values, n, length):
+    """The circular mean of the first n values on [0, length) (the centre of mass of a
+    swarm on a torus, Bai & Breen 2008): the angle of the mean of the unit vectors at
+    2 pi v / length, mapped back onto [0, length); 0 when they cancel."""
+    c = 0.0
+    s = 0.0
+    for i in range(n):
+        angle = values[i] * (2.0 * math.pi / length)
+        c += math.cos(angle)
+        s += math.sin(angle)
+    if c * c + s * s < 1e-24:
+        return 0.0
+    centre = math.atan2(s, c) * (length / (2.0 * math.pi))
+    return centre + length if centre < 0.0 else centre
+
+
+@_jit
+def step(
+    counts, prev, dest, keys, cos_h, sin_h, speed, tick, d_sense2, perc2, work, walls, period=None
+):
     """Every agent's destination ``dest`` (2, M) (prev + velocity * tick, clamped inside
     the ``walls`` (r, W - r, H - r)) and its key (M,) for the order of the moves (how far
     ahead it is along its own displacement, from the swarm's centroid), from the
     positions ``prev`` (N, 2) of the previous tick; ``work`` (WORK_ROWS, M) and
-    ``cos_h``, ``sin_h`` (M,) as in ``desired_into``, M >= N."""
+    ``cos_h``, ``sin_h`` (M,) as in ``desired_into``, M >= N. On a torus the centroid
+    is the circular mean and offsets from it are minimum images."""
     n = prev.shape[0]
     split_axes(prev, work)
     tx, ty = totals(prev)
-    desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work)
+    desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work, period)
     xs = work[_X]
     ys = work[_Y]
-    _moves(xs, ys, work[_VX], work[_VY], tx / n, ty / n, speed, tick, walls, keys, dest[0], dest[1])
+    if period is None:
+        gx = tx / n
+        gy = ty / n
+    else:
+        gx = circular_mean(xs, n, period[0])
+        gy = circular_mean(ys, n, period[1])
+    vx = work[_VX]
+    vy = work[_VY]
+    _moves(xs, ys, vx, vy, gx, gy, speed, tick, walls, keys, dest[0], dest[1], period)
 
 
 @_allocating
-def simulate_one(leaves, initial, headings, params, out):
+def simulate_one(leaves, initial, headings, params, out, period=None):
     """One swarm: out (ticks + 1, N, 2) is filled, frame 0 being ``initial``. params:
-    (speed, tick, radius, width, height, d_sense, perception, passes, tolerance)."""
+    (speed, tick, radius, width, height, d_sense, perception, passes, tolerance);
+    period: None (walls) or (W, H) (torus)."""
     speed, tick, radius, width, height, d_sense, perception, passes, tolerance = params
     n = initial.shape[0]
     m = lane_width(n)
@@ -794,9 +906,11 @@ def simulate_one(leaves, initial, headings, params, out):
     )
     d_sense2 = d_sense * d_sense
     perc2 = perception * perception
-    params = (speed, tick, radius, width, height, d_sense2, perc2, passes, tolerance)
+    params = (speed, tick, radius, width, height, d_sense2, perc2, passes, tolerance, period)
     out[0] = initial
-    clean = max_overlap(initial, radius) < tolerance and inside(initial, radius, width, height)
+    clean = max_overlap(initial, radius, period) < tolerance and inside(
+        initial, radius, width, height, period
+    )
     filled = _run(counts, headings, params, clean, scratch, out)
     out[filled:] = out[filled - 1]
 
@@ -806,7 +920,7 @@ def _run(counts, headings, params, clean, scratch, out):
     """The ticks of ``simulate_one`` (no allocation, so no reference counts per tick);
     returns how many frames of ``out`` it filled: fewer than all when it reached a fixed
     point, which every later frame repeats."""
-    speed, tick, radius, width, height, d_sense2, perc2, passes, tolerance = params
+    speed, tick, radius, width, height, d_sense2, perc2, passes, tolerance, period = params
     cos_h, sin_h, dest, keys, order, lanes, hints, work = scratch
     walls = (radius, width - radius, height - radius)
     for t in range(headings.shape[0]):
@@ -814,7 +928,21 @@ def _run(counts, headings, params, clean, scratch, out):
             heading_units(headings[t], cos_h, sin_h)
         prev = out[t]
         cur = out[t + 1]
-        step(counts, prev, dest, keys, cos_h, sin_h, speed, tick, d_sense2, perc2, work, walls)
+        step(
+            counts,
+            prev,
+            dest,
+            keys,
+            cos_h,
+            sin_h,
+            speed,
+            tick,
+            d_sense2,
+            perc2,
+            work,
+            walls,
+            period,
+        )
         was_clean = clean
         clean = collide(
             cur,
@@ -830,6 +958,7 @@ def _run(counts, headings, params, clean, scratch, out):
             passes,
             tolerance,
             clean,
+            period,
         )
         if was_clean and counts[RANDOM] == 0 and _same(prev, cur):
             # A fixed point: without `random` a clean tick is a function of the previous
@@ -844,3 +973,13 @@ def simulate_batch(leaves, initial, headings, params, out):
     """Many independent swarms; row b of every array is one swarm (see ``simulate_one``)."""
     for b in numba.prange(leaves.shape[0]):
         simulate_one(leaves[b], initial[b], headings[b], params, out[b])
+
+
+@numba.njit(cache=True, parallel=True, error_model="numpy")
+def simulate_batch_periodic(leaves, initial, headings, params, out):
+    """``simulate_batch`` on a torus of periods (W, H) = (params[3], params[4])."""
+    for b in numba.prange(leaves.shape[0]):
+        # the tuple is built inside the loop: numba's parallel loops take no tuple of
+        # tuples from outside
+        period = (params[3], params[4])
+        simulate_one(leaves[b], initial[b], headings[b], params, out[b], period)

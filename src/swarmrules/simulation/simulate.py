@@ -22,6 +22,8 @@ __all__ = [
     "simulate",
     "simulate_trees",
     "desired_vectors",
+    "period",
+    "wrap_positions",
 ]
 
 Seed = int | np.random.Generator | None
@@ -33,7 +35,8 @@ _BLOCK = 256  # candidates drawn from the Generator at once
 
 
 def random_initial_positions(seed: Seed, agents: int, config: SimConfig) -> np.ndarray:
-    """Positions (agents, 2) uniform in [r, W - r] x [r, H - r], no two closer than 2r.
+    """Positions (agents, 2) uniform in [r, W - r] x [r, H - r], no two closer than 2r
+    (on a torus: uniform in [0, W) x [0, H), minimum-image distances).
 
     Sequential rejection sampling: candidates are drawn in blocks of 256 points from
     ``as_generator(seed)`` and each is kept when it is at least 2r from every agent kept
@@ -45,8 +48,10 @@ def random_initial_positions(seed: Seed, agents: int, config: SimConfig) -> np.n
     rng = as_generator(seed)
     r = config.radius
     width, height = config.arena
-    lo = np.array([r, r])
-    span = np.array([width - 2 * r, height - 2 * r])
+    torus = config.boundary == "periodic"
+    lo = np.zeros(2) if torus else np.array([r, r])
+    span = np.array([width, height]) if torus else np.array([width - 2 * r, height - 2 * r])
+    size = np.array([width, height])
     min_d2 = (2 * r) ** 2
     placed = np.empty((agents, 2))
     count = 0
@@ -55,6 +60,8 @@ def random_initial_positions(seed: Seed, agents: int, config: SimConfig) -> np.n
         block = lo + span * rng.random((_BLOCK, 2))
         for point in block:
             diff = placed[:count] - point
+            if torus:  # minimum image
+                diff -= size * np.round(diff / size)
             if count == 0 or np.min(np.einsum("ij,ij->i", diff, diff)) >= min_d2:
                 placed[count] = point
                 count += 1
@@ -98,6 +105,23 @@ def _kernel_params(config: SimConfig) -> tuple:
         int(config.relax_passes),
         float(config.overlap_tolerance),
     )
+
+
+def period(config: SimConfig) -> tuple[float, float] | None:
+    """The kernels' boundary: None for walls, the periods (W, H) of a torus."""
+    if config.boundary == "walls":
+        return None
+    width, height = config.arena
+    return (float(width), float(height))
+
+
+def wrap_positions(positions: np.ndarray, config: SimConfig) -> np.ndarray:
+    """Positions (..., 2) onto the torus [0, W) x [0, H) (unchanged with walls)."""
+    if config.boundary == "walls":
+        return positions
+    size = np.asarray(config.arena, dtype=np.float64)
+    wrapped = np.mod(positions, size)
+    return np.where(wrapped >= size, 0.0, wrapped) + 0.0
 
 
 def _check_leaves(leaves: np.ndarray, ndim: int) -> np.ndarray:
@@ -149,6 +173,7 @@ def simulate(
     headings: (batch, ticks, N) angles for the `random` action. Returns positions
     (batch, ticks + 1, N, 2), frame 0 being ``initial``. The number of ticks is
     ``headings.shape[1]``; ``config.ticks`` and ``config.agents`` are not consulted.
+    On a periodic arena (``config.boundary``) the start is first wrapped onto the torus.
     """
     leaves = _check_leaves(leaves, 2)
     batch = leaves.shape[0]
@@ -158,11 +183,13 @@ def simulate(
         "headings", headings, (batch, None, agents), f"(batch={batch}, ticks, N={agents})"
     )
     headings = _wrap_headings(headings)
+    initial = np.ascontiguousarray(wrap_positions(initial, config))
     ticks = headings.shape[1]
     out = np.empty((batch, ticks + 1, agents, 2), dtype=np.float64)
     if batch == 0:
         return out
-    kernels.simulate_batch(leaves, initial, headings, _kernel_params(config), out)
+    run = kernels.simulate_batch if config.boundary == "walls" else kernels.simulate_batch_periodic
+    run(leaves, initial, headings, _kernel_params(config), out)
     return out
 
 
@@ -219,5 +246,8 @@ def desired_vectors(
     perception = float(config.perception_range)
     d_sense2 = d_sense * d_sense
     perc2 = perception * perception
-    kernels.desired_into(counts, positions, cos_h, sin_h, d_sense2, perc2, work, vectors)
+    positions = np.ascontiguousarray(wrap_positions(positions, config))
+    kernels.desired_into(
+        counts, positions, cos_h, sin_h, d_sense2, perc2, work, vectors, period(config)
+    )
     return vectors, np.full(agents, bool(success))
