@@ -1,9 +1,9 @@
-"""Verification, not a speed figure: the walls simulator is bit for bit what it was.
+"""Verification, not a speed figure: walls simulation and metrics are bit for bit as before.
 
 Builds many (tree, start, headings, world) cases, simulates them with the code of a
 git revision (``--base``, default ``main``; its ``src`` is unpacked into a temporary
 folder and run in a subprocess) and with the working tree, and compares the
-trajectories with ``np.array_equal``::
+trajectories and their metrics with ``np.array_equal``::
 
     .venv/bin/python benchmarks/verify_walls.py --cases 2000 --base d5983ea
 
@@ -81,6 +81,7 @@ def build_cases(count: int, seed: int) -> list[dict]:
 def run_cases(path: Path, target: Path) -> None:
     """Simulate the cases saved at ``path`` with the importable swarmrules into ``target``."""
     from swarmrules.config import SimConfig
+    from swarmrules.metrics import compute_metrics
     from swarmrules.simulation import simulate
 
     data = np.load(path)
@@ -130,10 +131,14 @@ def main() -> None:
         run_cases(tmp / "cases.npz", tmp / "after.npz")
         after = np.load(tmp / "after.npz")
         same = sum(np.array_equal(before[f"out{k}"], after[f"out{k}"]) for k in range(len(cases)))
+        metrics = sum(
+            np.array_equal(before[f"met{k}"], after[f"met{k}"]) for k in range(len(cases))
+        )
     agents = [c["initial"].shape[0] for c in cases]
-    print(f"{same} of {len(cases)} cases bit for bit equal to {args.base} ")
+    print(f"trajectories: {same} of {len(cases)} cases bit for bit equal to {args.base}")
+    print(f"their nine metric channels: {metrics} of {len(cases)} bit for bit equal")
     print(f"(agents {min(agents)}-{max(agents)}, {len(WORLDS)} worlds, seed {args.seed})")
-    sys.exit(0 if same == len(cases) else 1)
+    sys.exit(0 if same == metrics == len(cases) else 1)
 
 
 if __name__ == "__main__":

@@ -76,6 +76,13 @@ class SimConfig:
             )
 
     @property
+    def period(self) -> tuple[float, float] | None:
+        """None with walls; the periods (W, H) of the torus with a periodic boundary."""
+        if self.boundary == "walls":
+            return None
+        return (float(self.arena[0]), float(self.arena[1]))
+
+    @property
     def sensing_distance(self) -> float:
         """Centre-to-centre distance within which another agent is sensed."""
         return self.sensing + 2 * self.radius

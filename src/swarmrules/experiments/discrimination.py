@@ -125,7 +125,9 @@ def discriminate(
     for (a, b), (s1, s2, s3) in zip(trees, seeds, strict=True):
         runs += [observe(a, sim, s1).positions, observe(a, sim, s2).positions]
         runs.append(observe(b, sim, s3).positions)
-    metrics = compute_metrics(np.stack(runs), sensing_distance=sim.sensing_distance)
+    metrics = compute_metrics(
+        np.stack(runs), sensing_distance=sim.sensing_distance, period=sim.period
+    )
     z = Normaliser.fit(metrics).apply(metrics).reshape(pairs, 3, *metrics.shape[1:])
     return Discrimination(
         channels=(*CHANNELS, "all"),

@@ -49,6 +49,7 @@ __all__ = [
     "MAX_AGENTS",
     "N_CHANNELS",
     "batch_metrics",
+    "batch_metrics_periodic",
     "make_scratch",
     "padded_frames",
     "sq_bound_le",
@@ -112,6 +113,75 @@ def sq_bound_lt(d):
     return T
 
 
+# ------------------------------------------------------------------------ boundaries
+#
+# ``period`` is None (walls, the plane) or (W, H) (a torus). numba compiles one version
+# per type; in the walls version every ``period is None`` test is decided at compile
+# time, so it is the walls arithmetic bit for bit. On a torus (docs/model.md, Periodic
+# boundaries): positions are unwrapped in time (each step is its minimum image), every
+# pair, radius and mode offset is a minimum image, and the centre of mass is the
+# circular mean (Bai & Breen 2008), made continuous in time.
+
+
+@numba.njit(cache=True, inline="always")
+def _image(d, period, axis):
+    """The minimum image of a displacement component along ``axis`` (any size)."""
+    if period is None:
+        return d
+    length = period[axis]
+    return d - length * np.floor(d / length + 0.5)
+
+
+@numba.njit(cache=True, inline="always")
+def _before(val, best, com, period, axis):
+    """Whether a mode candidate at ``val`` wins a tie against ``best``: the smaller
+    coordinate with walls; on a torus, where "smaller" depends on the seam, the one
+    nearer the centre of mass (then the smaller coordinate), which a translation keeps."""
+    if period is None:
+        return val < best
+    near = abs(_image(val - com, period, axis))
+    other = abs(_image(best - com, period, axis))
+    return (near < other) | ((near == other) & (val < best))
+
+
+@numba.njit(cache=True)
+def _unwrap(row, frames, length):
+    """One agent's coordinates (in place) made continuous: each step its minimum image."""
+    prev_raw = row[0]
+    for t in range(1, frames):
+        raw = row[t]
+        step = raw - prev_raw
+        row[t] = row[t - 1] + (step - length * np.floor(step / length + 0.5))
+        prev_raw = raw
+
+
+@numba.njit(cache=True)
+def _circular_com(rows, n, frames, length, com, cos_sum, sin_sum):
+    """``com`` (frames,) the circular mean of the n rows (agents x frames), continuous in
+    time: frame 0 on [0, L), each later frame the previous plus the minimum image of the
+    change. Frames whose unit vectors cancel keep the previous centre."""
+    scale = 2.0 * np.pi / length
+    for t in range(frames):
+        cos_sum[t] = 0.0
+        sin_sum[t] = 0.0
+    for i in range(n):
+        row = rows[i]
+        for t in range(frames):
+            angle = row[t] * scale
+            cos_sum[t] += np.cos(angle)
+            sin_sum[t] += np.sin(angle)
+    for t in range(frames):
+        c = cos_sum[t]
+        s = sin_sum[t]
+        flat = c * c + s * s < 1e-24 * n * n
+        centre = np.arctan2(s, c) / scale
+        if t == 0:
+            com[0] = 0.0 if flat else centre - length * np.floor(centre / length)
+        else:
+            d = centre - com[t - 1]
+            com[t] = com[t - 1] if flat else com[t - 1] + d - length * np.floor(d / length + 0.5)
+
+
 @numba.njit(cache=True)
 def _canonical_order(pos, order):
     """Agent indices sorted by frame-0 (x, y), ties by index (insertion sort: n is small)."""
@@ -135,8 +205,9 @@ def _canonical_order(pos, order):
 
 
 @numba.njit(cache=True)
-def trajectory_metrics(pos, sensing_distance, mode_window, out, scratch, order):
-    """Fill ``out`` (frames, 9) with the metrics of one trajectory ``pos`` (frames, n, 2).
+def trajectory_metrics(pos, sensing_distance, mode_window, out, scratch, order, period=None):
+    """Fill ``out`` (frames, 9) with the metrics of one trajectory ``pos`` (frames, n, 2);
+    ``period``: None (walls) or (W, H) of a torus.
 
     ``scratch, order = make_scratch(frames, n)`` (contents on entry do not matter).
     With a single agent there is no other agent: nn_distance, local_density and
@@ -173,6 +244,10 @@ def trajectory_metrics(pos, sensing_distance, mode_window, out, scratch, order):
             k = order[i]
             X[i, t] = pos[t, k, 0]
             Y[i, t] = pos[t, k, 1]
+    if period is not None:
+        for i in range(n):
+            _unwrap(X[i], frames, period[0])
+            _unwrap(Y[i], frames, period[1])
     for i in range(n):
         for t in range(frames, fp):
             X[i, t] = X[i, frames - 1]
@@ -186,25 +261,29 @@ def trajectory_metrics(pos, sensing_distance, mode_window, out, scratch, order):
             x0 = X[i, 0]
             y0 = Y[i, 0]
             for j in range(i + 1, n):
-                dx = X[j, 0] - x0
-                dy = Y[j, 0] - y0
+                dx = _image(X[j, 0] - x0, period, 0)
+                dy = _image(Y[j, 0] - y0, period, 1)
                 total += np.sqrt(dx * dx + dy * dy)
         dbar0 = total / (n * (n - 1) // 2)
         beta2 = sq_bound_lt(dbar0)
 
     # Centre of mass.
-    for t in range(fp):
-        com_x[t] = 0.0
-        com_y[t] = 0.0
-    for i in range(n):
-        xi = X[i]
-        yi = Y[i]
+    if period is None:
         for t in range(fp):
-            com_x[t] += xi[t]
-            com_y[t] += yi[t]
-    for t in range(fp):
-        com_x[t] *= inv_n
-        com_y[t] *= inv_n
+            com_x[t] = 0.0
+            com_y[t] = 0.0
+        for i in range(n):
+            xi = X[i]
+            yi = Y[i]
+            for t in range(fp):
+                com_x[t] += xi[t]
+                com_y[t] += yi[t]
+        for t in range(fp):
+            com_x[t] *= inv_n
+            com_y[t] *= inv_n
+    else:  # the rows of the mode search are free until then
+        _circular_com(X, n, fp, period[0], com_x, best_cx, best_x)
+        _circular_com(Y, n, fp, period[1], com_y, best_cx, best_x)
 
     # Per-agent maxima: shift from the previous frame, path from frame 0, radius.
     for t in range(fp):
@@ -228,8 +307,8 @@ def trajectory_metrics(pos, sensing_distance, mode_window, out, scratch, order):
             d2 = dx * dx + dy * dy
             s = path2[t]
             path2[t] = d2 if d2 > s else s
-            dx = xi[t] - com_x[t]
-            dy = yi[t] - com_y[t]
+            dx = _image(xi[t] - com_x[t], period, 0)
+            dy = _image(yi[t] - com_y[t], period, 1)
             d2 = dx * dx + dy * dy
             s = rad2[t]
             rad2[t] = d2 if d2 > s else s
@@ -256,8 +335,8 @@ def trajectory_metrics(pos, sensing_distance, mode_window, out, scratch, order):
             nnj = NN[j]
             mcj = MC[j]
             for t in range(fp):
-                ex = xj[t] - xi[t]
-                ey = yj[t] - yi[t]
+                ex = _image(xj[t] - xi[t], period, 0)
+                ey = _image(yj[t] - yi[t], period, 1)
                 d2 = ex * ex + ey * ey
                 pairs[t] += (1.0 if d2 <= sense2 else 0.0) + (PAIR_SHIFT if d2 < beta2 else 0.0)
                 a = nni[t]
@@ -285,12 +364,12 @@ def trajectory_metrics(pos, sensing_distance, mode_window, out, scratch, order):
             cx = m - cy * MODE_SHIFT
             b = best_cx[t]
             val = xi[t]
-            better = (cx > b) | ((cx == b) & (val < best_x[t]))
+            better = (cx > b) | ((cx == b) & _before(val, best_x[t], com_x[t], period, 0))
             best_cx[t] = cx if better else b
             best_x[t] = val if better else best_x[t]
             b = best_cy[t]
             val = yi[t]
-            better = (cy > b) | ((cy == b) & (val < best_y[t]))
+            better = (cy > b) | ((cy == b) & _before(val, best_y[t], com_y[t], period, 1))
             best_cy[t] = cy if better else b
             best_y[t] = val if better else best_y[t]
 
@@ -303,8 +382,8 @@ def trajectory_metrics(pos, sensing_distance, mode_window, out, scratch, order):
             for t in range(fp):
                 nn_sum[t] += np.sqrt(nni[t])
     for t in range(fp):
-        dx = best_x[t] - com_x[t]
-        dy = best_y[t] - com_y[t]
+        dx = _image(best_x[t] - com_x[t], period, 0)
+        dy = _image(best_y[t] - com_y[t], period, 1)
         best_x[t] = np.sqrt(dx * dx + dy * dy)  # mode_index
         shift2[t] = np.sqrt(shift2[t])
         path2[t] = np.sqrt(path2[t])
@@ -338,3 +417,17 @@ def batch_metrics(pos, sensing_distance, mode_window, out):
         scratch, order = make_scratch(pos.shape[1], pos.shape[2])
         for b in range(c * CHUNK, min(batch, (c + 1) * CHUNK)):
             trajectory_metrics(pos[b], sensing_distance, mode_window, out[b], scratch, order)
+
+
+@numba.njit(cache=True, parallel=True)
+def batch_metrics_periodic(pos, sensing_distance, mode_window, out, width, height):
+    """``batch_metrics`` on a torus of periods (width, height)."""
+    batch = pos.shape[0]
+    chunks = (batch + CHUNK - 1) // CHUNK
+    for c in numba.prange(chunks):
+        scratch, order = make_scratch(pos.shape[1], pos.shape[2])
+        period = (width, height)  # built inside: parallel loops take no tuple from outside
+        for b in range(c * CHUNK, min(batch, (c + 1) * CHUNK)):
+            trajectory_metrics(
+                pos[b], sensing_distance, mode_window, out[b], scratch, order, period
+            )

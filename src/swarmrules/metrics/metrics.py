@@ -7,7 +7,12 @@ import math
 import numpy as np
 
 from swarmrules.errors import InputError
-from swarmrules.metrics.kernels import MAX_AGENTS, N_CHANNELS, batch_metrics
+from swarmrules.metrics.kernels import (
+    MAX_AGENTS,
+    N_CHANNELS,
+    batch_metrics,
+    batch_metrics_periodic,
+)
 
 __all__ = ["CHANNELS", "MAX_COORDINATE", "N_CHANNELS", "compute_metrics"]
 
@@ -79,8 +84,24 @@ def _as_positions(positions: object) -> np.ndarray:
     return arr
 
 
+def _period(period: object) -> tuple[float, float] | None:
+    if period is None:
+        return None
+    try:
+        w, h = (float(v) for v in period)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise InputError(f"period must be None or (width, height), got {period!r}") from None
+    return _positive("period width", w, allow_zero=False), _positive(
+        "period height", h, allow_zero=False
+    )
+
+
 def compute_metrics(
-    positions: np.ndarray, *, sensing_distance: float = 1.0, mode_window: float = 0.1
+    positions: np.ndarray,
+    *,
+    sensing_distance: float = 1.0,
+    mode_window: float = 0.1,
+    period: tuple[float, float] | None = None,
 ) -> np.ndarray:
     """The nine metric channels (``CHANNELS``) at every frame.
 
@@ -88,16 +109,22 @@ def compute_metrics(
     (frames, agents, 2) -> (frames, 9); metres, float64 out.
     sensing_distance: centre distance (inclusive) for ``local_density``.
     mode_window: the open window half-width used to find the mode of each axis.
+    period: None for walls (the plane); (W, H) for a periodic arena (a torus): minimum-
+    image distances, the circular centre of mass, paths unwrapped in time
+    (``SimConfig.period`` gives it; docs/model.md, Periodic boundaries).
     Raises ``InputError`` for a bad shape, non-finite values or bad parameters.
     """
     sensing = _positive("sensing_distance", sensing_distance, allow_zero=True)
     window = _positive("mode_window", mode_window, allow_zero=False)
+    torus = _period(period)
     arr = _as_positions(positions)
     single = arr.ndim == 3
     if single:
         arr = arr[np.newaxis]
     batch, frames = arr.shape[0], arr.shape[1]
     out = np.empty((batch, frames, N_CHANNELS), dtype=np.float64)
-    if batch:
+    if batch and torus is None:
         batch_metrics(arr, sensing, window, out)
+    elif batch:
+        batch_metrics_periodic(arr, sensing, window, out, *torus)
     return out[0] if single else out

@@ -294,7 +294,9 @@ def assess(
         raise InputError(f"confidence needs at least 2 fresh seed sets, got {seeds}")
     obs, _ = prepare_observation(traj, result.sim)
     sim, search = result.sim, result.search
-    observed = compute_metrics(obs.positions, sensing_distance=sim.sensing_distance)
+    observed = compute_metrics(
+        obs.positions, sensing_distance=sim.sensing_distance, period=sim.period
+    )
     norm = result.normaliser  # fixed by the search: fresh scores are comparable
     inputs = [
         fresh_inputs(obs, search, sim, s)

@@ -65,7 +65,9 @@ class Evaluator:
         init = self.initial[reps % len(self.initial)]
         pos = simulate(rows, init, self.headings[reps], self.config)
         self.runs += len(rows)
-        m = compute_metrics(pos, sensing_distance=self.config.sensing_distance)
+        m = compute_metrics(
+            pos, sensing_distance=self.config.sensing_distance, period=self.config.period
+        )
         return np.split(m, np.cumsum(counts)[:-1])
 
     def _score(self, runs: np.ndarray) -> float:

@@ -12,6 +12,7 @@ from swarmrules.config import SearchConfig, SimConfig, config_dict
 from swarmrules.fitness import Normaliser
 from swarmrules.metrics import compute_metrics
 from swarmrules.observation import Trajectory, clean, resample
+from swarmrules.periodic import unwrap, wrap
 from swarmrules.search.evaluator import Evaluator
 from swarmrules.search.exhaustive import exhaustive_search
 from swarmrules.search.ga import genetic_search
@@ -62,13 +63,30 @@ class ExtractionResult:
 
 
 def prepare_observation(traj: Trajectory, sim: SimConfig) -> tuple[Trajectory, list[str]]:
-    """Clean NaN and resample onto the model's tick."""
-    cleaned, warnings = clean(traj)
-    return resample(cleaned, sim.tick), warnings
+    """Clean NaN and resample onto the model's tick. On a periodic arena
+    (``sim.boundary``) the positions are unwrapped in time first, so that gaps and ticks
+    are interpolated the short way round, and wrapped onto the torus after."""
+    if sim.boundary == "walls" or not _interpolates(traj, sim.tick):
+        cleaned, warnings = clean(traj)
+        return resample(cleaned, sim.tick), warnings
+    period = tuple(traj.arena)
+    flat = dataclasses.replace(traj, positions=unwrap(traj.positions, period))
+    cleaned, warnings = clean(flat)
+    ticked = resample(cleaned, sim.tick)
+    return dataclasses.replace(ticked, positions=wrap(ticked.positions, period)), warnings
+
+
+def _interpolates(traj: Trajectory, tick: float) -> bool:
+    """Whether cleaning or resampling will interpolate between frames (gaps to fill, or
+    ticks between frames). When neither does, a periodic observation is used as it is:
+    unwrapping and wrapping again would change the last bits of an exact file."""
+    ratio = tick / traj.dt
+    return traj.has_missing or abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio)
 
 
 def candidate_config(obs: Trajectory, sim: SimConfig) -> SimConfig:
-    """The candidates live in the observation's world: its arena, agents and duration."""
+    """The candidates live in the observation's world: its arena, agents and duration;
+    the boundary (walls or periodic) is ``sim.boundary``."""
     return dataclasses.replace(sim, arena=tuple(obs.arena), agents=obs.agents, ticks=obs.frames - 1)
 
 
@@ -100,7 +118,9 @@ def build_evaluator(obs: Trajectory, search: SearchConfig, sim: SimConfig, rngs)
     _, init_rng, head_rngs = rngs
     initial = initial_states(obs, search, sim, init_rng, len(head_rngs))
     headings = np.stack([draw_headings(r, sim.ticks, sim.agents) for r in head_rngs])
-    observed = compute_metrics(obs.positions, sensing_distance=sim.sensing_distance)
+    observed = compute_metrics(
+        obs.positions, sensing_distance=sim.sensing_distance, period=sim.period
+    )
     return Evaluator(observed, initial, headings, sim, score=search.score)
 
 

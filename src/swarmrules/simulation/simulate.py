@@ -13,6 +13,7 @@ import numpy as np
 
 from swarmrules.config import SimConfig
 from swarmrules.errors import InputError
+from swarmrules.periodic import wrap
 from swarmrules.simulation import kernels
 from swarmrules.trees import FAILING_LEAF, Tree, as_generator, encode_batch
 
@@ -22,7 +23,6 @@ __all__ = [
     "simulate",
     "simulate_trees",
     "desired_vectors",
-    "period",
     "wrap_positions",
 ]
 
@@ -107,21 +107,9 @@ def _kernel_params(config: SimConfig) -> tuple:
     )
 
 
-def period(config: SimConfig) -> tuple[float, float] | None:
-    """The kernels' boundary: None for walls, the periods (W, H) of a torus."""
-    if config.boundary == "walls":
-        return None
-    width, height = config.arena
-    return (float(width), float(height))
-
-
 def wrap_positions(positions: np.ndarray, config: SimConfig) -> np.ndarray:
     """Positions (..., 2) onto the torus [0, W) x [0, H) (unchanged with walls)."""
-    if config.boundary == "walls":
-        return positions
-    size = np.asarray(config.arena, dtype=np.float64)
-    wrapped = np.mod(positions, size)
-    return np.where(wrapped >= size, 0.0, wrapped) + 0.0
+    return positions if config.period is None else wrap(positions, config.period)
 
 
 def _check_leaves(leaves: np.ndarray, ndim: int) -> np.ndarray:
@@ -248,6 +236,6 @@ def desired_vectors(
     perc2 = perception * perception
     positions = np.ascontiguousarray(wrap_positions(positions, config))
     kernels.desired_into(
-        counts, positions, cos_h, sin_h, d_sense2, perc2, work, vectors, period(config)
+        counts, positions, cos_h, sin_h, d_sense2, perc2, work, vectors, config.period
     )
     return vectors, np.full(agents, bool(success))
