@@ -81,7 +81,6 @@ def build_cases(count: int, seed: int) -> list[dict]:
 def run_cases(path: Path, target: Path) -> None:
     """Simulate the cases saved at ``path`` with the importable swarmrules into ``target``."""
     from swarmrules.config import SimConfig
-    from swarmrules.metrics import compute_metrics
     from swarmrules.simulation import simulate
 
     data = np.load(path)
