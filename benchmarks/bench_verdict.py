@@ -22,7 +22,7 @@ import time
 
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.report import assess
-from swarmrules.report.confidence import GAP_FLOOR, motion_signature
+from swarmrules.report.confidence import GAP_FLOOR, motion_signature, verdict_kind
 from swarmrules.search import extract
 from swarmrules.synthetic import observe
 from swarmrules.trees import multiset_exact, random_trees
@@ -60,7 +60,7 @@ def judge(index: int, target, seed: int) -> dict:
 
 def show(row: dict) -> None:
     r = row["runner_up"]
-    kind = "unique" if row["verdict"] == "unique" else row["verdict"].split(" ")[0]
+    kind = verdict_kind(row["verdict"])
     print(
         f"{row['target'].codes:10} -> {row['found'].codes:10} "
         f"{'exact' if row['exact'] else ('same-motion' if row['same_motion'] else 'wrong'):11} "

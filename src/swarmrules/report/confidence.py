@@ -14,6 +14,9 @@ exactly as the search scored it (same normaliser, same score, same replicates), 
   them are amplified by collisions into gaps that look real for deterministic trees;
 - the verdict is ``unique`` when every runner-up is distinguishable and no other tree of
   the same length has the same motion, otherwise ``ambiguous between A and B (and …)``;
+  it is ``no good fit`` whenever the fidelity (below) says the observation is not a
+  typical run of the chosen tree, whatever the alternatives (the explanation keeps
+  what they showed); ``verdict_kind`` is the first word(s) alone;
 - **fidelity** (``fidelity.py``) compares the distance from the observation to fresh
   runs of the chosen tree with the distances between those runs: an observation that
   the tree explains is just one more run of it.
@@ -56,6 +59,7 @@ __all__ = [
     "motion_signature",
     "replicate_scores",
     "verdict",
+    "verdict_kind",
 ]
 
 # Spawn key of the confidence streams: the search uses the children 0, 1, 2 of its seed.
@@ -105,7 +109,7 @@ class Confidence:
 
     alternatives: list[Alternative]
     equivalent: list[Tree]  # other trees of the same length with the same motion
-    verdict: str  # "unique", "ambiguous between …" or "untested"
+    verdict: str  # "unique", "ambiguous between …", "no good fit" or "untested"
     explanation: str
     fidelity: Fidelity
     seeds: int
@@ -123,6 +127,7 @@ class Confidence:
         """The keys added to result.json and to the ``--json`` object."""
         return {
             "verdict": self.verdict,
+            "verdict_kind": verdict_kind(self.verdict),
             "verdict_explanation": self.explanation,
             "alternatives": [a.to_dict() for a in self.alternatives],
             "equivalent_trees": [t.text for t in self.equivalent],
@@ -225,15 +230,28 @@ def verdict(
 ) -> tuple[str, str]:
     """(verdict, one-sentence explanation) in plain words.
 
-    The verdict compares the trees the search found; a poor fidelity adds a caveat,
-    since then a better tree may exist that the search never tried."""
+    The verdict compares the trees the search found; a poor fidelity makes it "no good
+    fit" (the explanation keeps the comparison and names the channels not reproduced),
+    since then a better tree may exist that the search never tried, or none at all."""
     text, why = _verdict(alternatives, equivalent)
     if fit is not None and not fit.good:
         why += (
             "; but the observation is not reproduced well by any of them, so a better "
             "tree may exist that the search did not find"
         )
+        if fit.not_reproduced:
+            why += f" (channels not reproduced: {', '.join(fit.not_reproduced)})"
+        text = NO_GOOD_FIT
     return text, why
+
+
+NO_GOOD_FIT = "no good fit"
+VERDICT_KINDS = ("unique", "ambiguous", NO_GOOD_FIT, "untested")
+
+
+def verdict_kind(text: str) -> str:
+    """The kind of a verdict: "unique", "ambiguous", "no good fit" or "untested"."""
+    return next(k for k in VERDICT_KINDS if text.startswith(k))
 
 
 def _verdict(alternatives: list[Alternative], equivalent: list[Tree]) -> tuple[str, str]:

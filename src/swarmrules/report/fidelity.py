@@ -4,6 +4,11 @@ The distance from the observation to fresh runs of the tree is compared with the
 distances between those runs (the search's normalised distance throughout). If the tree
 explains the observation, the observation is exchangeable with its runs: the ratio is
 about 1 and the observation is not further out than a typical run.
+
+Per channel (``channel_shares``): the squared distance splits into the nine metric
+channels, so each channel's share of the observation's distance to the runs says which
+channels the tree does not reproduce; each is set beside the same channel's distance
+between the runs themselves.
 """
 
 from __future__ import annotations
@@ -14,12 +19,16 @@ import numpy as np
 from scipy.spatial.distance import pdist, squareform
 
 from swarmrules.fitness import Normaliser, fitness
+from swarmrules.metrics import CHANNELS
 
-__all__ = ["GAP_FLOOR", "TYPICAL", "Fidelity", "fidelity"]
+__all__ = ["GAP_FLOOR", "NOT_REPRODUCED", "TYPICAL", "Fidelity", "channel_shares", "fidelity"]
 
 # Gaps below this (in fitness units, which are O(1..10)) are float rounding, not evidence.
 GAP_FLOOR = 1e-6
 TYPICAL = 0.05  # below this share of runs as far out, the observation is not a run
+# a channel is not reproduced when the observation is this many times further from the
+# runs, in that channel, than the runs are from each other (root mean squares)
+NOT_REPRODUCED = 2.0
 
 
 @dataclass(frozen=True)
@@ -33,13 +42,23 @@ class Fidelity:
     runs: int
     level: str  # "exact", "faithful", "not exact" or "not faithful"
     words: str
+    channels: tuple = ()  # per channel: share, ratio, reproduced (``channel_shares``)
 
     @property
     def good(self) -> bool:
         return self.level in ("exact", "faithful")
 
+    @property
+    def not_reproduced(self) -> list[str]:
+        """The channels the tree does not reproduce, largest share first."""
+        bad = [c for c in self.channels if not c["reproduced"]]
+        return [c["channel"] for c in sorted(bad, key=lambda c: -c["share"])]
+
     def to_dict(self) -> dict:
-        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+        out = {k: getattr(self, k) for k in self.__dataclass_fields__}
+        out["channels"] = list(self.channels)
+        out["not_reproduced"] = self.not_reproduced
+        return out
 
 
 def _pairwise(z: np.ndarray) -> np.ndarray:
@@ -69,6 +88,40 @@ def _fidelity_words(to_obs: float, between: float, typical: float, ratio) -> tup
     )
 
 
+def channel_shares(observed: np.ndarray, runs: np.ndarray, norm: Normaliser) -> tuple:
+    """One dict per metric channel: ``share`` of the observation's squared distance to the
+    runs (mean over runs; the shares sum to 1, or are all 0 when the runs reproduce the
+    observation exactly), ``to_observation`` and ``between_runs`` (root mean squared
+    distances in that channel), their ``ratio`` (None when the runs do not vary in it)
+    and ``reproduced`` (ratio at most ``NOT_REPRODUCED``; without variation, a distance
+    within ``GAP_FLOOR``)."""
+    z = norm.apply(runs)
+    obs_sq = ((z - norm.apply(observed)[None]) ** 2).sum(axis=1).mean(axis=0)
+    n = len(runs)
+    between_sq = np.zeros_like(obs_sq)
+    if n > 1:
+        i, j = np.triu_indices(n, 1)
+        between_sq = ((z[i] - z[j]) ** 2).sum(axis=1).mean(axis=0)
+    total = float(obs_sq.sum())
+    out = []
+    for c, name in enumerate(CHANNELS):
+        to_obs, between = float(np.sqrt(obs_sq[c])), float(np.sqrt(between_sq[c]))
+        ratio = to_obs / between if between > GAP_FLOOR else None
+        ok = to_obs <= GAP_FLOOR if ratio is None else ratio <= NOT_REPRODUCED
+        share = float(obs_sq[c]) / total if total > 0 else 0.0
+        out.append(
+            {
+                "channel": name,
+                "share": share,
+                "to_observation": to_obs,
+                "between_runs": between,
+                "ratio": ratio,
+                "reproduced": bool(ok),
+            }
+        )
+    return tuple(out)
+
+
 def fidelity(observed: np.ndarray, runs: np.ndarray, norm: Normaliser) -> Fidelity:
     """d(O, runs) against d(run, run), with the search's distance.
 
@@ -84,4 +137,5 @@ def fidelity(observed: np.ndarray, runs: np.ndarray, norm: Normaliser) -> Fideli
         typical = float((1 + np.sum(null >= to_obs - 1e-12)) / (n + 1))
         ratio = to_obs / between if between > GAP_FLOOR else None
     level, words = _fidelity_words(to_obs, between, typical, ratio)
-    return Fidelity(to_obs, between, ratio, typical, n, level, f"{level}: {words}")
+    channels = channel_shares(observed, runs, norm)
+    return Fidelity(to_obs, between, ratio, typical, n, level, f"{level}: {words}", channels)

@@ -16,7 +16,8 @@ from pathlib import Path
 
 from swarmrules.observation import atomic_write
 from swarmrules.report import figures
-from swarmrules.report.confidence import Assessment
+from swarmrules.report.confidence import Assessment, verdict_kind
+from swarmrules.report.fidelity import NOT_REPRODUCED
 from swarmrules.trees import parse_tree
 
 __all__ = ["FIGURES", "animation_data", "render_figures", "render_html", "write_report"]
@@ -74,7 +75,7 @@ code, .tree { font-family: ui-monospace, monospace; }
 .badge { display: inline-block; padding: 0.25em 0.7em; border-radius: 0.4em; color: white;
          font-weight: bold; }
 .unique { background: #2ca02c; } .ambiguous { background: #ff7f0e; }
-.untested { background: #7f7f7f; }
+.untested { background: #7f7f7f; } .nofit { background: #d62728; }
 img { max-width: 100%; }
 table { border-collapse: collapse; margin: 0.5em 0; }
 td, th { border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: left; }
@@ -172,7 +173,7 @@ def _num(value, digits: int = 4) -> str:
 
 def _header(record: dict) -> str:
     v = record["verdict"]
-    kind = "unique" if v == "unique" else ("untested" if v == "untested" else "ambiguous")
+    kind = verdict_kind(v).replace("no good fit", "nofit")
     true = record.get("true_tree")
     lines = [
         "<h1>swarmrules report</h1>",
@@ -251,6 +252,34 @@ def _alternatives_table(record: dict) -> str:
     return f"<table>{head}{''.join(rows)}</table>{note}{rule}"
 
 
+def _channels_table(record: dict) -> str:
+    """Each metric channel's share of the observation's distance to the tree's runs."""
+    fid = record["fidelity"]
+    channels = fid.get("channels") or []
+    if not channels:
+        return ""
+    head = (
+        "<tr><th>channel</th><th>share of the distance</th><th>observation to runs</th>"
+        "<th>between runs</th><th>ratio</th><th>reproduced</th></tr>"
+    )
+    rows = "".join(
+        f"<tr><td>{_E(c['channel'])}</td>"
+        f'<td class="num">{100 * c["share"]:.1f}%</td>'
+        f'<td class="num">{c["to_observation"]:.4f}</td>'
+        f'<td class="num">{c["between_runs"]:.4f}</td>'
+        f'<td class="num">{_num(c["ratio"], 2)}</td>'
+        f"<td>{'yes' if c['reproduced'] else '<b>no</b>'}</td></tr>"
+        for c in channels
+    )
+    note = (
+        '<p class="small">Root mean squared normalised distance per channel, over the '
+        "fresh runs of the chosen tree; a channel is not reproduced when the observation "
+        f"is more than {NOT_REPRODUCED:g} times further from the runs than they are from "
+        "each other.</p>"
+    )
+    return f"<h2>Which channels are reproduced</h2><table>{head}{rows}</table>{note}"
+
+
 def _details(record: dict) -> str:
     keep = ("search", "sim", "versions", "warnings", "fidelity", "tracking")
     text = json.dumps({k: record[k] for k in keep if k in record}, indent=2)
@@ -269,6 +298,7 @@ def render_html(assessment: Assessment, record: dict, pngs: dict[str, bytes]) ->
         fig["snapshots"],
         "<h2>Alternatives and confidence</h2>",
         _alternatives_table(record),
+        _channels_table(record),
         fig["alternatives"],
         "<h2>Learning curve</h2>",
         fig["learning_curve"],
