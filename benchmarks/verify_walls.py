@@ -81,6 +81,7 @@ def build_cases(count: int, seed: int) -> list[dict]:
 def run_cases(path: Path, target: Path) -> None:
     """Simulate the cases saved at ``path`` with the importable swarmrules into ``target``."""
     from swarmrules.config import SimConfig
+    from swarmrules.metrics import compute_metrics
     from swarmrules.simulation import simulate
 
     data = np.load(path)
@@ -89,9 +90,9 @@ def run_cases(path: Path, target: Path) -> None:
     for k, world in enumerate(worlds):
         cfg = SimConfig(**{key: tuple(v) if key == "arena" else v for key, v in world.items()})
         leaves = data[f"leaves{k}"][None]
-        out[f"out{k}"] = simulate(
-            leaves, data[f"initial{k}"][None], data[f"headings{k}"][None], cfg
-        )
+        traj = simulate(leaves, data[f"initial{k}"][None], data[f"headings{k}"][None], cfg)
+        out[f"out{k}"] = traj
+        out[f"met{k}"] = compute_metrics(traj, sensing_distance=cfg.sensing_distance)
     np.savez(target, **out)
 
 
