@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from swarmrules.errors import InputError
 
-__all__ = ["SimConfig", "SearchConfig", "config_dict"]
+__all__ = ["BOUNDARIES", "SimConfig", "SearchConfig", "config_dict"]
 
 
 def _check(name: str, value: float, lo: float, hi: float, *, open_lo: bool = False) -> None:
@@ -16,6 +16,9 @@ def _check(name: str, value: float, lo: float, hi: float, *, open_lo: bool = Fal
     if bad:
         bracket = "(" if open_lo else "["
         raise InputError(f"{name} must be in {bracket}{lo}, {hi}], got {value}")
+
+
+BOUNDARIES = ("walls", "periodic")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -34,6 +37,9 @@ class SimConfig:
     # ticks move agents without overlap (docs/model.md, Collisions)
     relax_passes: int = 50
     overlap_tolerance: float = 0.01
+    # "walls": solid walls, positions kept in [r, W - r]; "periodic": a torus, positions
+    # wrap onto [0, W) x [0, H) and neighbours are minimum images (docs/model.md)
+    boundary: str = "walls"
 
     def __post_init__(self) -> None:
         w, h = self.arena
@@ -46,6 +52,10 @@ class SimConfig:
         _check("tick", self.tick, 0.0, 1e4, open_lo=True)
         _check("ticks", self.ticks, 1, 1_000_000)
         _check("relax_passes", self.relax_passes, 0, 10_000)
+        if self.boundary not in BOUNDARIES:
+            raise InputError(f"boundary must be 'walls' or 'periodic', got {self.boundary!r}")
+        if self.boundary == "periodic":
+            self._check_torus(min(w, h))
         if not self.perception_range > 0:
             raise InputError(f"perception_range must be > 0, got {self.perception_range}")
         area_needed = self.agents * (2 * self.radius) ** 2
@@ -53,6 +63,24 @@ class SimConfig:
             raise InputError(
                 f"{self.agents} agents of radius {self.radius} m do not fit in a {w} x {h} m arena"
             )
+
+    def _check_torus(self, side: float) -> None:
+        """Minimum images are the nearest copies only for reaches under half the arena."""
+        reach = max(self.sensing_distance, 2 * self.radius + self.speed * self.tick)
+        if reach >= side / 2:
+            raise InputError(
+                f"a periodic arena needs the sensing distance ({self.sensing_distance:g} m) "
+                f"and a disc's reach in one tick (2 x radius + speed x tick = "
+                f"{2 * self.radius + self.speed * self.tick:g} m) below half its side "
+                f"({side / 2:g} m)"
+            )
+
+    @property
+    def period(self) -> tuple[float, float] | None:
+        """None with walls; the periods (W, H) of the torus with a periodic boundary."""
+        if self.boundary == "walls":
+            return None
+        return (float(self.arena[0]), float(self.arena[1]))
 
     @property
     def sensing_distance(self) -> float:
