@@ -9,7 +9,15 @@ from swarmrules.observation import Trajectory
 from swarmrules.simulation import draw_headings, random_initial_positions, simulate
 from swarmrules.trees import Tree, encode_batch
 
-__all__ = ["observe"]
+__all__ = ["observe", "world_settings"]
+
+
+def world_settings(config: SimConfig) -> dict:
+    """The world settings of ``config`` as a swarmrules .npz stores them."""
+    out = {"tick": config.tick, "speed": config.speed, "radius": config.radius}
+    out["sensing"] = config.sensing
+    out["boundary"] = getattr(config, "boundary", "walls")
+    return out
 
 
 def observe(tree: Tree, config: SimConfig, seed: int) -> Trajectory:
@@ -24,4 +32,5 @@ def observe(tree: Tree, config: SimConfig, seed: int) -> Trajectory:
         arena=tuple(config.arena),
         tree=tree.text,
         seed=seed,
+        world=world_settings(config),
     )

@@ -6,8 +6,10 @@ contradicts the content, such as a PNG image named ``.npz``, is an error):
 ``.npz`` (the project's own, written by ``write_trajectory``)
     Keys ``positions`` (frames, agents, 2) in metres, ``dt`` (s), ``arena`` (width, height
     in metres), and optionally ``tree`` (text), ``seed`` (int), ``scale`` (pixels per metre,
-    provenance only: positions are already metres), ``meta`` (a JSON string) and
-    ``format_version`` (1). ``scale`` must not be passed for an ``.npz``.
+    provenance only: positions are already metres), ``meta`` (a JSON string), the world
+    settings of a simulation (``tick``, ``speed``, ``radius``, ``sensing`` numbers and
+    ``boundary`` text, read into ``Trajectory.world``) and ``format_version`` (1).
+    ``scale`` must not be passed for an ``.npz``.
 
 CSV long format
     A header naming the columns ``frame``, ``id`` (or trackpy's ``particle``), ``x``, ``y``
@@ -29,17 +31,18 @@ Pickles can run code when loaded, so a pickled file is loaded only with
 writable by group or others.
 
 Time step: from the file (``.npz`` ``dt``, idtracker.ai ``frames_per_second``), else the
-``dt`` or ``fps`` argument, else 1.0 s (``meta["dt_source"]`` says which). Giving both
-``dt`` and ``fps`` requires 1/fps == dt; an argument that contradicts the file is an error.
+``dt`` or ``fps`` argument, else unknown: ``dt`` is then 1 and ``meta["dt_source"]`` is
+``"unknown"``, which ``swarmrules.world`` reports as times in frames (never a silent 1 s).
+Giving both ``dt`` and ``fps`` requires 1/fps == dt; an argument that contradicts the file
+is an error.
 
-Units. Files are in metres (x east, y north) unless they are in pixels: idtracker.ai
-files always, a CSV when ``scale`` is given. Pixels are image coordinates: x to the right,
-y *down*, origin at the top-left of the image. The one rule used to convert them is
-
-    x_m = x_px / scale,    y_m = -y_px / scale,
-
+Units and axes. A file is read in its own length unit (``meta["length_unit"]``: "m" for
+an ``.npz`` or when ``scale`` converts, "px" for idtracker.ai, "file unit" for a CSV).
+``scale`` (file units per metre, e.g. pixels per metre) converts to metres and says
+nothing about the axes. The y axis points up (north) for metric files and down for image
+pixels (idtracker.ai); ``y_down`` overrides. A y-down file is flipped: y = -y / scale,
 followed by the arena placement below; with a known arena height H this is
-y_m = H - y_px / scale, i.e. the top row of the image is the arena's north wall. When an
+y = H - y / scale, i.e. the top row of the image is the arena's north wall. When an
 idtracker.ai file comes with an arena but no scale, the scale is fitted: the data's
 bounding box is scaled (the same factor on both axes, the largest that fits), flipped and
 centred in the arena; ``meta["scale_source"]`` is then ``"fitted to arena"``.
@@ -84,6 +87,8 @@ from swarmrules.observation.trajectory import Trajectory, check_arena, check_sca
 __all__ = ["detect_format", "read_trajectory", "write_trajectory", "write_csv_long"]
 
 FORMAT_VERSION = 1
+WORLD_NUMBERS = ("tick", "speed", "radius", "sensing")  # world settings an .npz may hold
+BOUNDARIES = ("walls", "periodic")
 ARENA_TOLERANCE = 0.10  # fraction of the arena size a position may lie outside it
 MAX_CELLS = 200_000_000  # frames x agents a CSV may expand to
 _HEAD = 65536
@@ -311,6 +316,9 @@ def _read_npz(path: Path, allow_pickle: bool) -> dict[str, Any]:
         out["seed"] = int(seed.reshape(()))
     if "scale" in z:
         out["file_scale"] = _scalar(path, z["scale"], "scale")
+    world = _npz_world(path, z)
+    if world:
+        out["world"] = world
     if "meta" in z:
         meta = z["meta"]
         if meta.dtype.kind != "U" or meta.size != 1:
@@ -323,6 +331,23 @@ def _read_npz(path: Path, allow_pickle: bool) -> dict[str, Any]:
             raise InputError(f"{path}: meta must be a JSON object")
         out["meta"] = parsed
     return out
+
+
+def _npz_world(path: Path, z: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The world settings a swarmrules .npz stores (``WORLD_NUMBERS``, ``boundary``)."""
+    world: dict[str, Any] = {}
+    for key in WORLD_NUMBERS:
+        if key in z:
+            v = _scalar(path, z[key], key)
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"{path}: {key} must be a finite number >= 0, got {v:g}")
+            world[key] = v
+    if "boundary" in z:
+        b = z["boundary"]
+        if b.dtype.kind != "U" or b.size != 1 or str(b.reshape(())) not in BOUNDARIES:
+            raise InputError(f"{path}: boundary must be 'walls' or 'periodic'")
+        world["boundary"] = str(b.reshape(()))
+    return world
 
 
 def _read_npy_object(path: Path, allow_pickle: bool) -> Any:
@@ -547,8 +572,16 @@ def _finite_bounds(path: Path, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return pts.min(axis=0), pts.max(axis=0)
 
 
+def _axis_source(image: bool, y_down: bool | None) -> str:
+    if y_down is not None:
+        return "--y-down" if y_down else "--y-up"
+    if image:
+        return "image pixels: y down"
+    return "metric file: y up"
+
+
 def _fit_to_arena(
-    path: Path, xy: np.ndarray, arena: tuple[float, float]
+    path: Path, xy: np.ndarray, arena: tuple[float, float], flip: bool = True
 ) -> tuple[np.ndarray, float]:
     lo, hi = _finite_bounds(path, xy)
     extent = hi - lo
@@ -558,7 +591,8 @@ def _fit_to_arena(
     w, h = extent / scale
     out = np.empty_like(xy)
     out[..., 0] = (xy[..., 0] - lo[0]) / scale + (arena[0] - w) / 2
-    out[..., 1] = (hi[1] - xy[..., 1]) / scale + (arena[1] - h) / 2
+    y = (hi[1] - xy[..., 1]) if flip else (xy[..., 1] - lo[1])
+    out[..., 1] = y / scale + (arena[1] - h) / 2
     return out, scale
 
 
@@ -587,13 +621,15 @@ def read_trajectory(
     scale: float | None = None,
     arena: float | Sequence[float] | None = None,
     allow_pickle: bool = False,
+    y_down: bool | None = None,
 ) -> Trajectory:
     """Read a trajectory file (.npz, CSV long format, idtracker.ai .npy); see the module doc.
 
     dt/fps: seconds per frame or frames per second, when the file has none. scale: pixels
-    per metre (makes a CSV pixels; converts idtracker.ai pixels). arena: (width, height)
-    in metres, or one number for a square. allow_pickle: load pickled files even when
-    they are not the user's own.
+    per metre (converts pixels, or any file unit, to metres). arena: (width, height) in
+    metres (in the file's units without a scale), or one number for a square.
+    allow_pickle: load pickled files even when they are not the user's own. y_down: the
+    file's y axis points down (image rows); default: True for idtracker.ai, else False.
     """
     path = Path(path)
     arg_dt = _arg_dt(dt, fps)
@@ -628,6 +664,10 @@ def read_trajectory(
     else:
         raw = _read_csv(path)
         raw["pixels"] = arg_scale is not None
+    image = raw["meta"].get("source") == "idtracker.ai"
+    flip = raw["pixels"] and image if y_down is None else y_down
+    if kind == "npz" and y_down:
+        raise InputError(f"{path}: a swarmrules .npz has y up (north); leave --y-down out")
 
     provenance = kind != "npz"
     meta: dict[str, Any] = raw["meta"]
@@ -646,7 +686,7 @@ def read_trajectory(
     elif arg_dt is not None:
         step, dt_source = arg_dt, "argument"
     else:
-        step, dt_source = 1.0, "default"
+        step, dt_source = 1.0, "unknown"  # times in frames: see swarmrules.world
 
     # arena
     file_arena = raw.get("arena")
@@ -663,26 +703,30 @@ def read_trajectory(
     else:
         known, arena_source = None, "bounding box"
 
-    # units
+    # units and axes
     xy = raw["xy"]
     used_scale = raw.get("file_scale")
-    if raw["pixels"]:
-        if arg_scale is not None:
-            used_scale = arg_scale
-            xy = np.stack([xy[..., 0] / arg_scale, -xy[..., 1] / arg_scale], axis=-1)
-            if known is not None:
-                xy[..., 1] += known[1]
-            meta["scale_source"] = "argument"
-        elif known is not None:
-            xy, used_scale = _fit_to_arena(path, xy, known)
-            meta["scale_source"] = "fitted to arena"
-        else:
-            raise InputError(
-                f"{path}: idtracker.ai trajectories are in pixels; pass --scale (pixels per"
-                " metre) or --arena (metres)"
-            )
+    sign = -1.0 if flip else 1.0
+    unit = "m"
+    if arg_scale is not None:
+        used_scale = arg_scale
+        xy = np.stack([xy[..., 0] / arg_scale, sign * xy[..., 1] / arg_scale], axis=-1)
+        if known is not None and flip:
+            xy[..., 1] += known[1]
+        meta["scale_source"] = "argument"
+    elif raw["pixels"] and known is not None:
+        xy, used_scale = _fit_to_arena(path, xy, known, flip)
+        meta["scale_source"] = "fitted to arena"
+    elif raw["pixels"] or flip:
+        unit = "px" if raw["pixels"] else "file unit"
+        xy = np.stack([xy[..., 0], sign * xy[..., 1]], axis=-1)
+    elif kind == "csv":
+        unit = "file unit"  # a CSV does not say; y up unless --y-down
     if provenance:
         meta["units"] = "pixels" if raw["pixels"] else "metres"
+        meta["length_unit"] = unit
+        meta["y_axis"] = "down" if flip else "up"
+        meta["y_axis_source"] = _axis_source(image, y_down)
         meta["dt_source"] = dt_source
         meta["arena_source"] = arena_source
 
@@ -718,6 +762,7 @@ def read_trajectory(
             seed=raw.get("seed"),
             scale=used_scale,
             meta=meta,
+            world=raw.get("world"),
         )
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from None
@@ -736,6 +781,13 @@ def _npz_payload(traj: Trajectory) -> dict[str, np.ndarray]:
         payload["seed"] = np.asarray(traj.seed, dtype=np.int64)
     if traj.scale is not None:
         payload["scale"] = np.asarray(traj.scale, dtype=np.float64)
+    for key, value in (traj.world or {}).items():
+        if key in WORLD_NUMBERS:
+            payload[key] = np.asarray(value, dtype=np.float64)
+        elif key == "boundary" and value in BOUNDARIES:
+            payload[key] = np.asarray(value, dtype=np.str_)
+        else:
+            raise InputError(f"world setting {key}={value!r} cannot be saved")
     if traj.meta:
         try:
             text = json.dumps(traj.meta)

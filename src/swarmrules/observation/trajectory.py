@@ -61,7 +61,8 @@ class Trajectory:
     dt: seconds between frames. arena: (width, height) in metres, origin south-west,
     north is +y. tree/seed: the true tree text and seed when the trajectory was
     simulated. scale: pixels per metre when the data came from pixels. meta: free-form,
-    JSON-able provenance.
+    JSON-able provenance. world: the world settings of a simulation (``tick``, ``speed``,
+    ``radius``, ``sensing``, ``boundary``; see ``swarmrules.world``), None when unknown.
     """
 
     positions: np.ndarray
@@ -71,6 +72,7 @@ class Trajectory:
     seed: int | None = None
     scale: float | None = None
     meta: dict = field(default_factory=dict)
+    world: dict | None = None  # world settings a simulation fixed (tick, speed, radius, ...)
 
     def __post_init__(self) -> None:
         pos = self.positions
@@ -120,6 +122,8 @@ class Trajectory:
             object.__setattr__(self, "scale", check_scale(self.scale))
         if not isinstance(self.meta, dict):
             raise InputError(f"meta must be a dict, got {type(self.meta).__name__}")
+        if self.world is not None and not isinstance(self.world, dict):
+            raise InputError(f"world must be a dict, got {type(self.world).__name__}")
 
     @property
     def frames(self) -> int:
@@ -155,6 +159,7 @@ class Trajectory:
             and self.seed == other.seed
             and self.scale == other.scale
             and self.meta == other.meta
+            and self.world == other.world
         )
 
     def __repr__(self) -> str:

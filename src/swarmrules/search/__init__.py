@@ -4,6 +4,7 @@ from swarmrules.search.evaluator import Evaluator
 from swarmrules.search.exhaustive import exhaustive_search
 from swarmrules.search.extract import (
     ExtractionResult,
+    build_evaluator,
     candidate_config,
     extract,
     prepare_observation,
@@ -14,6 +15,7 @@ __all__ = [
     "Evaluator",
     "ExtractionResult",
     "GeneticAlgorithm",
+    "build_evaluator",
     "candidate_config",
     "crossover",
     "exhaustive_search",

@@ -34,9 +34,16 @@ class Evaluator:
 
     observed: (frames, 9) metrics of the observation; initial: (I, agents, 2) with I = 1
     (shared start) or I = k (one start per replicate); headings: (k, ticks, agents).
+    metric_sensing: the centre distance of the local-density channel (default: the
+    config's sensing distance; fixed apart from it when the sensing range is fitted).
     """
 
-    def __init__(self, observed, initial, headings, config: SimConfig, score="energy"):
+    def __init__(
+        self, observed, initial, headings, config: SimConfig, score="energy", metric_sensing=None
+    ):
+        self.metric_sensing = (
+            config.sensing_distance if metric_sensing is None else float(metric_sensing)
+        )
         self.observed = observed
         self.initial = initial
         self.headings = headings
@@ -65,7 +72,7 @@ class Evaluator:
         init = self.initial[reps % len(self.initial)]
         pos = simulate(rows, init, self.headings[reps], self.config)
         self.runs += len(rows)
-        m = compute_metrics(pos, sensing_distance=self.config.sensing_distance)
+        m = compute_metrics(pos, sensing_distance=self.metric_sensing)
         return np.split(m, np.cumsum(counts)[:-1])
 
     def _score(self, runs: np.ndarray) -> float:

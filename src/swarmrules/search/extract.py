@@ -20,6 +20,7 @@ from swarmrules.trees import Tree
 
 __all__ = [
     "ExtractionResult",
+    "build_evaluator",
     "candidate_config",
     "extract",
     "initial_states",
@@ -96,12 +97,17 @@ def initial_states(
     return np.stack([first + r.normal(0.0, noise, first.shape) for r in rng.spawn(runs)])
 
 
-def build_evaluator(obs: Trajectory, search: SearchConfig, sim: SimConfig, rngs) -> Evaluator:
-    _, init_rng, head_rngs = rngs
+def build_evaluator(
+    obs: Trajectory, search: SearchConfig, sim: SimConfig, rngs=None, metric_sensing=None
+) -> Evaluator:
+    """The search's evaluator; ``rngs`` default to the streams of ``search.seed``, so a
+    second evaluator (another sensing range) shares the search's starts and headings."""
+    _, init_rng, head_rngs = rngs or _streams(search.seed, search.replicates)
     initial = initial_states(obs, search, sim, init_rng, len(head_rngs))
     headings = np.stack([draw_headings(r, sim.ticks, sim.agents) for r in head_rngs])
-    observed = compute_metrics(obs.positions, sensing_distance=sim.sensing_distance)
-    return Evaluator(observed, initial, headings, sim, score=search.score)
+    metric = sim.sensing_distance if metric_sensing is None else metric_sensing
+    observed = compute_metrics(obs.positions, sensing_distance=metric)
+    return Evaluator(observed, initial, headings, sim, search.score, metric)
 
 
 def extract(

@@ -1,0 +1,203 @@
+"""Pure estimators of the world's values from positions (docs/model.md, "The world from
+the observation"). Every function takes arrays in the observation's own units and returns
+(value, confidence word, detail); nothing here reads files or knows about the CLI.
+
+positions: (frames, agents, 2) float64, complete (no NaN), in the observation's length
+unit; frames are the file's frames (``tick_frames``) or the decision ticks (the rest).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "tick_frames",
+    "step_lengths",
+    "speed_per_tick",
+    "closest_approach_radius",
+    "wall_sides",
+    "wrap_jumps",
+    "period_from_jumps",
+]
+
+MAX_TICK_FRAMES = 200  # longest decision tick looked for, in frames
+MIN_TICKS = 20  # a tick is accepted only if the observation spans at least this many
+_ACTIVE = 0.1  # a frame "changes heading" when its change is >= this share of the q90 frame
+_LEAK_MAX = 0.1  # at most this share of active frames may lie between ticks
+_RHO_MAX = 0.25  # and at most this share of the change energy (relative to uniform)
+_SAMPLE_FRAMES = 400  # frames used for closest approaches (evenly spaced)
+
+
+def step_lengths(positions: np.ndarray, jumps: np.ndarray | None = None) -> np.ndarray:
+    """(frames - 1, agents) lengths of each agent's steps; wrap-around jumps are NaN."""
+    steps = np.linalg.norm(np.diff(positions, axis=0), axis=2)
+    if jumps is not None:
+        steps = np.where(jumps.any(axis=2), np.nan, steps)
+    return steps
+
+
+def _heading_changes(positions: np.ndarray, jumps: np.ndarray | None) -> np.ndarray:
+    """(frames,) how much the agents' steps change at each frame, each agent's change
+    capped at one typical step so that a few collisions cannot outweigh many turns."""
+    v = np.diff(positions, axis=0)
+    if jumps is not None:
+        v = np.where(jumps.any(axis=2, keepdims=True), np.nan, v)
+    lengths = np.linalg.norm(v, axis=2)
+    typical = np.nanquantile(lengths, 0.9) if np.isfinite(lengths).any() else 0.0
+    change = np.zeros(positions.shape[0])
+    if not typical > 0:
+        return change
+    dv = np.linalg.norm(np.diff(v, axis=0), axis=2) / typical  # at frames 1 .. F-2
+    change[1:-1] = np.nansum(np.minimum(dv, 1.0), axis=1)
+    return change
+
+
+def tick_frames(
+    positions: np.ndarray, jumps: np.ndarray | None = None
+) -> tuple[int, int, str, str]:
+    """(k, phase, confidence, detail): the agents choose a new heading every k frames, at
+    frames phase, phase + k, ...; (1, 0, ...) when no longer tick is supported.
+
+    Between decisions an agent moves in a straight line, so the change of its step
+    vector is zero there (up to measurement noise) and large at the decisions. For each
+    k the best phase is found; k is accepted when at most 10% of the frames that change
+    heading, and at most 25% of the change energy (relative to what a uniform spread
+    would put there), lie between its ticks. The largest accepted k is kept: a divisor of
+    the true tick is accepted too, a multiple leaves half its changes between ticks.
+    """
+    change = _heading_changes(positions, jumps)
+    frames = positions.shape[0]
+    k_max = min(MAX_TICK_FRAMES, (frames - 1) // MIN_TICKS)
+    total = change.sum()
+    if not total > 0:
+        return 1, 0, "low", "the agents never turn: no tick can be seen"
+    active = change >= _ACTIVE * np.quantile(change[change > 0], 0.9)
+    n_active = int(active.sum())
+    best = (1, 0, 0.0)
+    for k in range(2, k_max + 1):
+        energy = np.array([change[p::k].sum() for p in range(k)])
+        p = int(np.argmax(energy))
+        on = np.zeros(frames, dtype=bool)
+        on[p::k] = True
+        leak = (active & ~on).sum() / n_active
+        rho = (1.0 - energy[p] / total) / (1.0 - 1.0 / k)
+        if leak <= _LEAK_MAX and rho <= _RHO_MAX:
+            best = (k, p, float(rho))
+    k, p, rho = best
+    if k == 1:
+        if n_active < MIN_TICKS:
+            return 1, 0, "low", f"headings change at only {n_active} frames"
+        return 1, 0, "medium", "headings change at every frame"
+    conf = "high" if rho < 0.05 and n_active >= MIN_TICKS else "medium"
+    return k, p, conf, f"headings change every {k} frames ({rho:.0%} of the change between)"
+
+
+def speed_per_tick(steps: np.ndarray) -> tuple[float, str, str]:
+    """(step length per tick, confidence, detail) from (ticks, agents) step lengths.
+
+    An agent moves its full step unless a wall or another agent stops it, and never
+    more, so the full step is the top of the distribution: the median of the steps
+    within 3% of the 99th percentile of the moving steps (robust to a few outliers).
+    """
+    s = steps[np.isfinite(steps)]
+    if not s.size or not s.max() > 0:
+        return math.nan, "none", "no agent moves"
+    moving = s[s > 1e-6 * s.max()]
+    top = float(np.quantile(moving, 0.99))
+    near = moving[np.abs(moving - top) <= 0.03 * top]
+    value = float(np.median(near))
+    share = near.size / moving.size
+    conf = "high" if share >= 0.1 else "medium" if share >= 0.01 else "low"
+    return value, conf, f"top of {moving.size} moving steps; {share:.0%} within 3% of it"
+
+
+def closest_approach_radius(positions: np.ndarray) -> tuple[float, str, str]:
+    """(radius, confidence, detail): half the closest approach between two agents.
+
+    Agents are discs that never overlap, so where two touch their centres are one
+    diameter apart. The third-closest approach (robust to two bad detections) over up to
+    400 evenly spaced ticks; confidence says how many approaches lie within 3% of it
+    (contacts). Without contacts the value is only an upper bound.
+    """
+    frames, agents = positions.shape[:2]
+    if agents < 2:
+        return math.nan, "none", "one agent: no approaches"
+    pick = np.unique(np.linspace(0, frames - 1, min(frames, _SAMPLE_FRAMES)).astype(int))
+    i, j = np.triu_indices(agents, 1)
+    d = np.linalg.norm(positions[pick][:, i] - positions[pick][:, j], axis=2).ravel()
+    d = np.sort(d[d > 0])
+    if not d.size:
+        return math.nan, "none", "agents coincide"
+    m = float(d[min(2, d.size - 1)])
+    contacts = int(np.searchsorted(d, 1.03 * m, side="right"))
+    conf = "high" if contacts >= 10 else "medium" if contacts >= 3 else "low"
+    return m / 2, conf, f"{contacts} approaches within 3% of the closest"
+
+
+def wrap_jumps(positions: np.ndarray) -> np.ndarray:
+    """(frames - 1, agents, 2) bool: steps that cross most of the data's extent on an
+    axis from one edge to the other, as positions do in a periodic (wrap-around) arena.
+
+    A step is a jump on an axis when it is longer than half the extent there and more
+    than 5 typical steps, and it leaves within 15% of the extent from one edge and lands
+    within 15% of the other.
+    """
+    d = np.diff(positions, axis=0)
+    lo = positions.min(axis=(0, 1))
+    hi = positions.max(axis=(0, 1))
+    extent = np.maximum(hi - lo, 1e-300)
+    typical = np.quantile(np.abs(d), 0.9, axis=(0, 1))
+    big = (np.abs(d) > 0.5 * extent) & (np.abs(d) > 5 * typical)
+    a = (positions[:-1] - lo) / extent
+    b = (positions[1:] - lo) / extent
+    edge = 0.15
+    crosses = ((a > 1 - edge) & (b < edge)) | ((a < edge) & (b > 1 - edge))
+    return big & crosses
+
+
+def period_from_jumps(positions: np.ndarray, jumps: np.ndarray) -> list[float | None]:
+    """Per axis, the arena's period from its wrap-around jumps: a jump of an agent that
+    moved dx is dx - L or dx + L, and the agent's neighbouring step (not a jump) is about
+    dx, so L is the median of |jump - neighbouring step|; None for an axis with none."""
+    d = np.diff(positions, axis=0)
+    out: list[float | None] = []
+    for axis in (0, 1):
+        f, a = np.nonzero(jumps[..., axis])
+        if not f.size:
+            out.append(None)
+            continue
+        prev = np.where(f > 0, f - 1, f + 1)
+        prev = np.clip(prev, 0, d.shape[0] - 1)
+        near = d[prev, a, axis]
+        near = np.where(jumps[prev, a, axis], 0.0, near)
+        out.append(float(np.median(np.abs(d[f, a, axis] - near))))
+    return out
+
+
+def wall_sides(x: np.ndarray, radius: float, zero: float) -> tuple[tuple[float, float], str]:
+    """((low wall, high wall), how) on one axis, from its coordinates x (any shape).
+
+    A wall the agents touched holds several of them at one radius from it, so a side
+    where at least 3 positions lie within 0.1 radius of the extreme is "touched" and its
+    wall is one radius beyond. An untouched side is taken at the file's own zero
+    (``zero``, in these coordinates) when the data lie on one side of it within a
+    quarter of their extent, as when a tracker measures from the arena's corner;
+    otherwise at one radius beyond the extreme, a lower bound of the arena.
+    """
+    lo, hi = float(x.min()), float(x.max())
+    extent = hi - lo
+    out, words = [], []
+    for side, extreme, sign in (("low", lo, -1.0), ("high", hi, 1.0)):
+        near = int((np.abs(x - extreme) <= 0.1 * radius).sum())
+        wall = extreme + sign * radius
+        if near >= 3:
+            words.append(f"{side} side touched")
+        elif sign * (zero - extreme) >= radius and sign * (zero - extreme) <= 0.25 * extent:
+            wall = zero
+            words.append(f"{side} side at the file's zero")
+        else:
+            words.append(f"{side} side a radius beyond the data (lower bound)")
+        out.append(wall)
+    return (out[0], out[1]), ", ".join(words)

@@ -1,0 +1,234 @@
+"""Infer the world of an observation (docs/model.md, "The world from the observation").
+
+``infer_world(traj, given)`` returns the ``World`` (every value with how it was obtained
+and a confidence), the observation on its decision ticks, and warnings. Values in
+``given`` (flags, or the settings a swarmrules .npz stores) win over inferred ones.
+Incompatible input raises ``InputError`` here, before any search starts.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+import numpy as np
+
+from swarmrules.errors import InputError
+from swarmrules.observation import Trajectory, clean, resample
+from swarmrules.world import estimate
+from swarmrules.world.record import Value, World
+
+__all__ = ["infer_world", "BODY_LENGTHS_SENSING", "FIT_FACTOR"]
+
+BODY_LENGTHS_SENSING = 1.0  # default sensing, edge to edge, in body lengths (paper: 0.5 m)
+FIT_FACTOR = 0.7  # agents' squares (2r)^2 may cover at most this share of the arena
+_FAST_SHARE = 0.01  # warn when more than this share of steps exceed the speed by 10%
+
+
+def _given(given: dict, name: str) -> tuple[Any, str] | None:
+    """(value, how) of a given value, or None."""
+    item = given.get(name)
+    if item is None or item[0] is None:
+        return None
+    return item
+
+
+def _time_unit(traj: Trajectory) -> tuple[str, Value, list[str]]:
+    source = traj.meta.get("dt_source", "file")
+    if source == "unknown":
+        warning = (
+            "the file holds no frame rate and none was given: times are in frames (speed"
+            " per frame, tick in frames); pass --fps to have them in seconds"
+        )
+        return "frame", Value(1.0, "frame", "unknown (no frame rate)", "none"), [warning]
+    how = {"file": "from the file", "argument": "--fps/--dt"}.get(source, source)
+    return "s", Value(traj.dt, "s", how, "exact"), []
+
+
+def _on_ticks(traj: Trajectory, given: dict, jumps, unit: str):
+    """(trajectory on the decision ticks, tick Value, frames per tick, phase)."""
+    g = _given(given, "tick")
+    if g is not None:
+        tick = float(g[0])
+        k = tick / traj.dt
+        if k < 1 - 1e-9:
+            raise InputError(
+                f"the tick ({tick:g} {unit}) is shorter than the frame interval"
+                f" ({traj.dt:g} {unit}); give a tick of at least one frame"
+            )
+        return resample(traj, tick), Value(tick, unit, g[1], "exact"), k, 0
+    k, phase, conf, detail = estimate.tick_frames(traj.positions, jumps)
+    pos = traj.positions[phase::k]
+    ticked = dataclasses.replace(traj, positions=pos, dt=traj.dt * k)
+    return ticked, Value(traj.dt * k, unit, detail, conf), float(k), phase
+
+
+def _boundary(traj: Trajectory, given: dict) -> tuple[Value, np.ndarray | None]:
+    g = _given(given, "boundary")
+    if g is not None:
+        if g[0] not in ("walls", "periodic"):
+            raise InputError(f"boundary must be 'walls' or 'periodic', got {g[0]!r}")
+        jumps = estimate.wrap_jumps(traj.positions) if g[0] == "periodic" else None
+        return Value(g[0], "", g[1], "exact"), jumps
+    jumps = estimate.wrap_jumps(traj.positions)
+    n = int(jumps.any(axis=2).sum())
+    if n == 0:
+        return Value("walls", "", "no wrap-around jumps", "high"), None
+    conf = "high" if n >= 5 else "medium"
+    return Value("periodic", "", f"{n} wrap-around jumps edge to edge", conf), jumps
+
+
+def _speed(ticked: Trajectory, given: dict, tick: Value, unit: str, jumps) -> Value:
+    rate = f"{unit}/{tick.unit}"
+    g = _given(given, "speed")
+    if g is not None:
+        return Value(float(g[0]), rate, g[1], "exact")
+    step, conf, detail = estimate.speed_per_tick(estimate.step_lengths(ticked.positions, jumps))
+    if not math.isfinite(step):
+        raise InputError("no agent moves in the observation, so no speed can be inferred")
+    return Value(step / tick.value, rate, detail, conf)
+
+
+def _tracker_radius(traj: Trajectory) -> Value | None:
+    """The radius from the tracker's body size, when a tracker gave one."""
+    tracking = traj.meta.get("tracking") or {}
+    area = tracking.get("agent_area_px")
+    scale = traj.scale
+    if area and scale:
+        return Value(math.sqrt(area / math.pi) / scale, "m", "tracker's body area", "medium")
+    body = traj.meta.get("body_length_px")
+    if body:
+        length = body / scale if scale else body
+        return Value(length / 2, "m" if scale else "px", "tracker's body length", "medium")
+    return None
+
+
+def _radius(ticked: Trajectory, given: dict, unit: str) -> Value:
+    g = _given(given, "radius")
+    if g is not None:
+        return Value(float(g[0]), unit, g[1], "exact")
+    r, conf, detail = estimate.closest_approach_radius(ticked.positions)
+    if conf in ("low", "none"):
+        tracked = _tracker_radius(ticked)
+        if tracked is not None and tracked.unit == unit:
+            return tracked
+    if not math.isfinite(r):
+        raise InputError(f"cannot infer the agents' radius ({detail}); pass --radius")
+    how = "half the closest approach" + ("" if conf != "low" else ", an upper bound")
+    return Value(r, unit, f"{how}: {detail}", conf)
+
+
+def _arena(traj: Trajectory, given: dict, radius: float, boundary: Value, jumps, unit: str):
+    """(arena Value, origin)."""
+    g = _given(given, "arena")
+    if g is not None:
+        return Value(tuple(map(float, g[0])), unit, g[1], "exact"), (0.0, 0.0)
+    pos = traj.positions
+    lo = pos.min(axis=(0, 1))
+    hi = pos.max(axis=(0, 1))
+    if boundary.value == "periodic":
+        periods = estimate.period_from_jumps(pos, jumps) if jumps is not None else [None] * 2
+        size = tuple(
+            float(max(p, hi[a] - lo[a])) if p else float(hi[a] - lo[a])
+            for a, p in enumerate(periods)
+        )
+        how = "period of the wrap-around jumps"
+        return Value(size, unit, how, "high"), (float(lo[0]), float(lo[1]))
+    shift = np.asarray(traj.meta.get("shift", (0.0, 0.0)), dtype=float)
+    walls = [estimate.wall_sides(pos[..., a], radius, -shift[a]) for a in (0, 1)]
+    size = tuple(float(w[1] - w[0]) for w, _ in walls)
+    how = "; ".join(f"{name}: {h}" for name, (_, h) in zip("xy", walls, strict=True))
+    touched = sum(h.count("touched") for _, h in walls)
+    conf = "high" if touched == 4 else "medium" if touched >= 2 else "low"
+    return Value(size, unit, how, conf), (float(walls[0][0][0]), float(walls[1][0][0]))
+
+
+def _sensing(given: dict, radius: float, unit: str) -> Value:
+    g = _given(given, "sensing")
+    if g is not None:
+        return Value(float(g[0]), unit, g[1], "exact")
+    value = BODY_LENGTHS_SENSING * 2 * radius
+    return Value(value, unit, "default: one body length (fitted with the tree)", "none")
+
+
+def _check_fit(agents: int, radius: float, arena: tuple, unit: str) -> None:
+    w, h = arena
+    if agents * (2 * radius) ** 2 > FIT_FACTOR * w * h:
+        raise InputError(
+            f"{agents} agents of radius {radius:g} {unit} do not fit in a {w:g} x {h:g}"
+            f" {unit} arena; check --radius and --arena (or leave them out to infer them)"
+        )
+
+
+def _overlaps(first: np.ndarray, radius: float) -> int:
+    i, j = np.triu_indices(first.shape[0], 1)
+    d = np.linalg.norm(first[i] - first[j], axis=1)
+    return int((d < 2 * radius * 0.99).sum())
+
+
+def _checks(ticked: Trajectory, world: World, jumps) -> list[str]:
+    """Warnings, or an InputError for input the model cannot represent."""
+    unit = world.length_unit
+    r = world.radius.value
+    _check_fit(ticked.agents, r, world.arena.value, unit)
+    warnings = []
+    steps = estimate.step_lengths(ticked.positions, jumps)
+    steps = steps[np.isfinite(steps)]
+    full = world.speed.value * world.tick.value
+    fast = float((steps > 1.1 * full).mean()) if steps.size else 0.0
+    if world.speed.confidence == "exact" and np.median(steps) > 1.5 * full:
+        raise InputError(
+            f"the agents' median step ({np.median(steps):.4g} {unit} per tick) is faster than"
+            f" the given speed allows ({full:.4g} {unit} per tick); check --speed and --tick"
+        )
+    if fast > _FAST_SHARE:
+        warnings.append(
+            f"{fast:.1%} of the steps are more than 10% longer than the speed allows"
+            f" ({full:.4g} {unit} per tick): tracking jumps, or a wrong --speed/--tick"
+        )
+    n = _overlaps(ticked.positions[0], r)
+    if n:
+        warnings.append(
+            f"{n} pair(s) of agents overlap in the first frame (closer than two radii of"
+            f" {r:.4g} {unit}); the simulator pushes them apart before the first tick"
+        )
+    return warnings
+
+
+def infer_world(traj: Trajectory, given: dict | None = None) -> tuple[World, Trajectory, list]:
+    """(world, the cleaned observation on its decision ticks, warnings).
+
+    traj: as read, in the file's units (``meta["length_unit"]``); given: name ->
+    (value, how) for any of tick, speed, radius, sensing, arena, boundary (tick and
+    speed in the trajectory's time unit, lengths in its length unit).
+    """
+    given = dict(given or {})
+    unit = traj.meta.get("length_unit", "m")
+    time_unit, frame_interval, warnings = _time_unit(traj)
+    traj, cleaning = clean(traj)
+    warnings += cleaning
+    boundary, jumps = _boundary(traj, given)
+    ticked, tick, k, phase = _on_ticks(traj, given, jumps, time_unit)
+    tick_jumps = estimate.wrap_jumps(ticked.positions) if jumps is not None else None
+    speed = _speed(ticked, given, tick, unit, tick_jumps)
+    radius = _radius(ticked, given, unit)
+    arena, origin = _arena(ticked, given, radius.value, boundary, tick_jumps, unit)
+    y_axis = traj.meta.get("y_axis", "up")
+    world = World(
+        length_unit=unit,
+        time_unit=time_unit,
+        frame_interval=frame_interval,
+        tick=tick,
+        speed=speed,
+        radius=radius,
+        sensing=_sensing(given, radius.value, unit),
+        arena=arena,
+        boundary=boundary,
+        y_axis=Value(y_axis, "", traj.meta.get("y_axis_source", "metric file: y up"), "high"),
+        origin=origin,
+        tick_frames=k,
+        phase=phase,
+    )
+    warnings += _checks(ticked, world, tick_jumps)
+    return world, ticked, warnings
