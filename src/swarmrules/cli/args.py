@@ -8,6 +8,8 @@ import sys
 
 __all__ = [
     "Parser",
+    "DefaultsFormatter",
+    "Deprecated",
     "positive_int",
     "nonneg_int",
     "positive_float",
@@ -17,7 +19,40 @@ __all__ = [
 ]
 
 
+class DefaultsFormatter(argparse.HelpFormatter):
+    """Help that shows each option's default, unless the text already says it or there is
+    none to show (argparse's ArgumentDefaultsHelpFormatter also prints "None")."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        shown = default not in (None, False, argparse.SUPPRESS) and action.option_strings
+        if shown and "default" not in text:
+            value = " ".join(map(str, default)) if isinstance(default, tuple | list) else default
+            if f"({value})" not in text:
+                text += f" (default: {value})"
+        return text
+
+
+class Deprecated(argparse.Action):
+    """An old spelling kept working: stores into the new option's dest with a warning;
+    ``convert`` maps the old meaning onto the new one (stored as ``DEST_convert``)."""
+
+    def __init__(self, option_strings, dest, new: str = "", **kwargs):
+        self.new = new
+        kwargs.setdefault("help", argparse.SUPPRESS)
+        super().__init__(option_strings, dest, **kwargs)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        sys.stderr.write(f"warning: {option_string} is deprecated; use {self.new}\n")
+        setattr(namespace, self.dest, values)
+
+
 class Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", DefaultsFormatter)
+        super().__init__(*args, **kwargs)
+
     def error(self, message: str):  # noqa: D401 - argparse hook
         sys.stderr.write(f"error: {message} (see '{self.prog} --help')\n")
         raise SystemExit(2)

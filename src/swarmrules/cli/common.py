@@ -13,11 +13,15 @@ from swarmrules.cli.args import positive_float, positive_int
 from swarmrules.config import SimConfig, default_replicates
 from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory, atomic_write, read_trajectory
+from swarmrules.world import given_by_file
+from swarmrules.world.model import sim_boundary
 
 __all__ = [
     "add_input_options",
     "add_search_options",
     "add_sim_options",
+    "add_world_options",
+    "given_world",
     "search_options",
     "load_trajectory",
     "output_dir",
@@ -30,17 +34,74 @@ __all__ = [
 
 def add_input_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("input trajectories")
-    g.add_argument("--dt", type=positive_float, help="seconds per frame (CSV input)")
-    g.add_argument("--fps", type=positive_float, help="frames per second (CSV, idtracker.ai)")
-    g.add_argument("--scale", type=positive_float, help="input is in pixels: pixels per metre")
     g.add_argument(
-        "--arena", type=positive_float, nargs=2, metavar=("W", "H"), help="arena size in metres"
+        "--fps",
+        type=positive_float,
+        help="input frame rate, frames per second, when the file has none (CSV, bare"
+        " idtracker.ai arrays); default: from the file, else times are in frames",
+    )
+    g.add_argument("--dt", type=positive_float, help="seconds per input frame (instead of --fps)")
+    g.add_argument(
+        "--scale",
+        type=positive_float,
+        metavar="UNITS_PER_M",
+        help="file units (e.g. pixels) per metre: report the world in metres; default:"
+        " lengths stay in the file's units",
+    )
+    g.add_argument(
+        "--arena",
+        type=positive_float,
+        nargs=2,
+        metavar=("W", "H"),
+        help="arena width and height (metres with --scale, else file units); default:"
+        " the file's, else inferred",
+    )
+    axes = g.add_mutually_exclusive_group()
+    axes.add_argument(
+        "--y-down",
+        dest="y_down",
+        action="store_const",
+        const=True,
+        help="the file's y axis points down (image rows); default for idtracker.ai pixels",
+    )
+    axes.add_argument(
+        "--y-up",
+        dest="y_down",
+        action="store_const",
+        const=False,
+        help="the file's y axis points up (north); default for metric files",
     )
     g.add_argument(
         "--allow-pickle",
         action="store_true",
         help="allow loading pickled idtracker.ai files you trust",
     )
+
+
+def add_world_options(p: argparse.ArgumentParser) -> None:
+    """The world of an observation: each inferred unless given (docs/model.md)."""
+    g = p.add_argument_group(
+        "the observed world (default: inferred from the observation; lengths in the"
+        " file's units, or metres with --scale; times in seconds, or frames without a"
+        " frame rate)"
+    )
+    g.add_argument("--tick", type=positive_float, help="decision tick (s or frames)")
+    g.add_argument("--speed", type=positive_float, help="agent speed (length per s or frame)")
+    g.add_argument("--radius", type=positive_float, help="agent body radius (length)")
+    g.add_argument(
+        "--sensing", type=positive_float, help="sensing range, body edge to body edge (length)"
+    )
+    g.add_argument("--boundary", choices=("walls", "periodic"), help="arena boundary")
+
+
+def given_world(args: argparse.Namespace, traj: Trajectory) -> dict:
+    """The world values fixed by the file, then by flags (flags win)."""
+    given = given_by_file(traj)
+    for name in ("tick", "speed", "radius", "sensing", "boundary"):
+        value = getattr(args, name, None)
+        if value is not None:
+            given[name] = (value, f"--{name}")
+    return given
 
 
 def add_sim_options(p: argparse.ArgumentParser, *, world: bool = True) -> None:
@@ -54,21 +115,37 @@ def add_sim_options(p: argparse.ArgumentParser, *, world: bool = True) -> None:
             nargs=2,
             default=(8.0, 8.0),
             metavar=("W", "H"),
-            help="arena width and height in metres (default 8 8)",
+            help="arena width and height in metres",
         )
     g.add_argument("--radius", type=positive_float, default=0.25, help="agent radius (m)")
-    g.add_argument("--sensing", type=positive_float, default=0.5, help="edge-to-edge sensing (m)")
+    g.add_argument(
+        "--sensing", type=positive_float, default=0.5, help="sensing range, edge to edge (m)"
+    )
     g.add_argument("--speed", type=positive_float, default=1.0, help="speed (m/s)")
     g.add_argument("--tick", type=positive_float, default=1.0, help="model tick (s)")
+    if sim_boundary():
+        g.add_argument(
+            "--boundary", choices=("walls", "periodic"), default="walls", help="arena boundary"
+        )
 
 
 def add_search_options(p: argparse.ArgumentParser) -> argparse._ArgumentGroup:
     """The search options `extract` and `benchmark` share; returns the group."""
     g = p.add_argument_group("search (defaults: the paper's GA)")
     g.add_argument("--leaves", type=positive_int, default=3, help="leaves per tree (default 3)")
-    g.add_argument("--population", type=positive_int, default=50)
-    g.add_argument("--generations", type=positive_int, default=30)
-    g.add_argument("--search", choices=("ga", "exhaustive"), default="ga")
+    g.add_argument("--population", type=positive_int, default=50, help="GA trees per generation")
+    g.add_argument(
+        "--generations",
+        type=positive_int,
+        default=30,
+        help="GA generations, counting the initial one",
+    )
+    g.add_argument(
+        "--search",
+        choices=("ga", "exhaustive"),
+        default="ga",
+        help="the genetic algorithm, or every multiset of leaves",
+    )
     g.add_argument(
         "--protocol",
         choices=("observed", "paper"),
@@ -115,6 +192,8 @@ def sim_config(args: argparse.Namespace) -> SimConfig:
     extra = {}
     if hasattr(args, "agents"):
         extra = {"agents": args.agents, "ticks": args.ticks, "arena": tuple(args.world)}
+    if sim_boundary():
+        extra["boundary"] = args.boundary
     return SimConfig(
         radius=args.radius, sensing=args.sensing, speed=args.speed, tick=args.tick, **extra
     )
@@ -128,6 +207,7 @@ def load_trajectory(args: argparse.Namespace, path: str | None = None) -> Trajec
         scale=args.scale,
         arena=tuple(args.arena) if args.arena else None,
         allow_pickle=args.allow_pickle,
+        y_down=args.y_down,
     )
 
 

@@ -3,22 +3,25 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import platform
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from swarmrules import __version__
 from swarmrules.cli.args import nonneg_float, nonneg_int, positive_int, seed_int, unit_float
 from swarmrules.cli.common import (
     add_input_options,
     add_search_options,
-    add_sim_options,
+    add_world_options,
+    given_world,
     load_trajectory,
     output_dir,
     progress_bar,
     search_options,
-    sim_config,
     warn,
     write_json,
 )
@@ -26,7 +29,8 @@ from swarmrules.cli.track_cmd import add_track_options, run_tracker, summary_lin
 from swarmrules.config import VIDEO_START_NOISE, SearchConfig
 from swarmrules.observation import detect_format, write_trajectory
 from swarmrules.report import assess, write_report
-from swarmrules.search import extract
+from swarmrules.world import extract_in_world
+from swarmrules.world.infer import check_fit
 
 
 def add_parser(sub) -> None:
@@ -42,11 +46,15 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     g = add_search_options(p)
-    g.add_argument("--elitism", type=nonneg_int, default=3)
-    g.add_argument("--tournament", type=positive_int, default=3)
-    g.add_argument("--crossover", type=unit_float, default=0.5)
-    g.add_argument("--mutation", type=unit_float, default=0.3)
-    g.add_argument("--seed", type=seed_int, default=0, help="search seed (default 0)")
+    g.add_argument("--elitism", type=nonneg_int, default=3, help="best trees copied unchanged (GA)")
+    g.add_argument("--tournament", type=positive_int, default=3, help="tournament size (GA)")
+    g.add_argument(
+        "--crossover", type=unit_float, default=0.5, help="crossover probability per pair (GA)"
+    )
+    g.add_argument(
+        "--mutation", type=unit_float, default=0.3, help="mutation probability per child (GA)"
+    )
+    g.add_argument("--seed", type=seed_int, default=0, help="search seed")
     g.add_argument(
         "--start-noise",
         type=nonneg_float,
@@ -56,6 +64,12 @@ def add_parser(sub) -> None:
         "from a draw around it (default 0 for trajectory files, 0.002 for video)",
     )
     g.add_argument("--top", type=positive_int, default=5, help="alternatives to show")
+    g.add_argument(
+        "--no-sensing-fit",
+        dest="sensing_fit",
+        action="store_false",
+        help="do not fit the sensing range with the tree (keep one body length)",
+    )
     r = p.add_argument_group("report and confidence")
     r.add_argument("--no-report", action="store_true", help="no report.html or figures in -o")
     r.add_argument(
@@ -73,7 +87,7 @@ def add_parser(sub) -> None:
         help="fresh seed sets for the verdict and the fidelity, at least 2 (default 16)",
     )
     add_input_options(p)
-    add_sim_options(p, world=False)
+    add_world_options(p)
     add_track_options(p)
     p.set_defaults(run=run)
 
@@ -94,9 +108,11 @@ def search_config(args: argparse.Namespace, *, video: bool = False) -> SearchCon
 
 def run(args: argparse.Namespace) -> int:
     video = Path(args.input).is_file() and detect_format(args.input) == "video"
-    search, sim = search_config(args, video=video), sim_config(args)
+    search = search_config(args, video=video)
     out = output_dir(args.output) if args.output else None
     tracking = None
+    if video and args.radius and args.arena and args.count:
+        check_fit(args.count, args.radius, tuple(args.arena), "m")  # before tracking
     if video:
         # a video: track it first (every frame; extract resamples onto the tick itself)
         tracked = run_tracker(args.input, track_options(args))
@@ -104,27 +120,54 @@ def run(args: argparse.Namespace) -> int:
         sys.stderr.write("\n".join(summary_lines(tracking)) + "\n")
     else:
         traj = load_trajectory(args)
+    given = given_world(args, traj)
     total = 1 if search.method == "exhaustive" else search.generations
     with progress_bar(total, "extract") as bar:
-        result = extract(traj, search, sim, progress=lambda *_: bar.update())
+        found = extract_in_world(
+            traj, search, given, progress=lambda *_: bar.update(), fit=args.sensing_fit
+        )
+    result, obs = found.result, found.obs
     for w in result.warnings:
         warn(w)
-    judged = assess(result, traj, alternatives=args.alternatives, seeds=args.confidence_seeds)
+    judged = assess(result, obs, alternatives=args.alternatives, seeds=args.confidence_seeds)
     record = result.to_dict(top=args.top) | {
         "input": str(args.input),
         "true_tree": traj.tree,
+        "world": found.world.to_dict(),
+        "robot": found.world.robot_settings(),
         "versions": {"swarmrules": __version__, "python": platform.python_version()},
     }
+    record["timings"] = {"infer_world": found.infer_seconds, "total": result.seconds}
     record |= judged.confidence.to_dict()
     if tracking is not None:
         record["tracking"] = tracking
     if out:
-        _write_outputs(out, traj, record, None if args.no_report else judged)
+        saved = _placed(traj, found.world)
+        _write_outputs(out, saved, record, None if args.no_report else judged)
     if args.json:
         print(json.dumps({k: v for k, v in record.items() if k != "history"}))
     else:
         _print_text(record, out)
     return 0
+
+
+def _placed(traj, world):
+    """The observation in its inferred arena (south-west corner at the origin) with its
+    world settings, so that `extract observation.npz` runs in the same world."""
+    pos = traj.positions - np.asarray(world.origin)
+    if world.boundary.value == "periodic":
+        pos = np.mod(pos, np.asarray(world.arena.value))
+    arena = tuple(world.arena.value)
+    return dataclasses.replace(traj, positions=pos, arena=arena, world=_world_settings(world))
+
+
+def _world_settings(world) -> dict:
+    """The world as a swarmrules .npz stores it, so `extract observation.npz` runs in
+    the same world (in the file's units)."""
+    out = {name: float(getattr(world, name).value) for name in ("tick", "speed", "radius")}
+    out["sensing"] = float(world.sensing.value)
+    out["boundary"] = str(world.boundary.value)
+    return out
 
 
 def _write_outputs(out: Path, traj, record: dict, judged=None) -> None:
@@ -135,6 +178,16 @@ def _write_outputs(out: Path, traj, record: dict, judged=None) -> None:
     write_json(out / "result.json", record)
     if judged is not None:  # after result.json: a failing figure must not lose the result
         record["report"] = str(write_report(out, judged, record))
+
+
+def _value_text(v: dict) -> str:
+    value = v["value"]
+    body = (
+        " x ".join(f"{x:.4g}" for x in value)
+        if isinstance(value, list)
+        else (f"{value:.4g}" if isinstance(value, float) else str(value))
+    )
+    return f"{body} {v['unit']}".strip()
 
 
 def _print_text(record: dict, out: Path | None) -> None:
@@ -150,6 +203,10 @@ def _print_text(record: dict, out: Path | None) -> None:
         print(f"  {alt['fitness']:9.4f}  {alt['tree']}")
     print(f"verdict:        {record['verdict']} ({record['verdict_explanation']})")
     print(f"fidelity:       {record['fidelity']['words']}")
+    print("world:")
+    for name, v in record["world"].items():
+        if isinstance(v, dict) and "how" in v:
+            print(f"  {name:15s} {_value_text(v):24s} {v['confidence']:7s} {v['how']}")
     if out:
         print(f"results in {out}/")
     if record.get("report"):

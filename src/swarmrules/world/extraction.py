@@ -55,17 +55,25 @@ def _fit(result: ExtractionResult, obs: Trajectory, world: World):
 
 
 def extract_in_world(
-    traj: Trajectory, search: SearchConfig, given: dict | None = None, progress=None
+    traj: Trajectory,
+    search: SearchConfig,
+    given: dict | None = None,
+    progress=None,
+    fit: bool = True,
 ) -> WorldExtraction:
     """Infer the world of ``traj`` (``given`` values win; see ``infer_world``), extract
-    the tree in model units and fit the sensing range unless it was given."""
+    the tree in model units and fit the sensing range unless it was given (or ``fit`` is
+    False: then it stays one body length)."""
     start = time.perf_counter()
     world, ticked, warnings = infer_world(traj, given)
     obs, sim = to_model(world, ticked)
     infer_seconds = time.perf_counter() - start
     result = extract(obs, search, sim, progress)
     if world.sensing.confidence != "exact":
-        result, world = _fit(result, obs, world)
+        if fit:
+            result, world = _fit(result, obs, world)
+        else:
+            world = world.with_sensing(world.sensing.value, "default: one body length", "none")
     result.seconds = time.perf_counter() - start
     result.warnings = warnings + result.warnings
     return WorldExtraction(result, world, obs, warnings, infer_seconds)

@@ -19,7 +19,7 @@ from swarmrules.observation import Trajectory, clean, resample
 from swarmrules.world import estimate
 from swarmrules.world.record import Value, World
 
-__all__ = ["infer_world", "BODY_LENGTHS_SENSING", "FIT_FACTOR"]
+__all__ = ["infer_world", "check_fit", "BODY_LENGTHS_SENSING", "FIT_FACTOR"]
 
 BODY_LENGTHS_SENSING = 1.0  # default sensing, edge to edge, in body lengths (paper: 0.5 m)
 FIT_FACTOR = 0.7  # agents' squares (2r)^2 may cover at most this share of the arena
@@ -152,7 +152,7 @@ def _sensing(given: dict, radius: float, unit: str) -> Value:
     return Value(value, unit, "default: one body length (fitted with the tree)", "none")
 
 
-def _check_fit(agents: int, radius: float, arena: tuple, unit: str) -> None:
+def check_fit(agents: int, radius: float, arena: tuple, unit: str) -> None:
     w, h = arena
     if agents * (2 * radius) ** 2 > FIT_FACTOR * w * h:
         raise InputError(
@@ -171,7 +171,7 @@ def _checks(ticked: Trajectory, world: World, jumps) -> list[str]:
     """Warnings, or an InputError for input the model cannot represent."""
     unit = world.length_unit
     r = world.radius.value
-    _check_fit(ticked.agents, r, world.arena.value, unit)
+    check_fit(ticked.agents, r, world.arena.value, unit)
     warnings = []
     steps = estimate.step_lengths(ticked.positions, jumps)
     steps = steps[np.isfinite(steps)]
