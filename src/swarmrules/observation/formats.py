@@ -652,6 +652,8 @@ def read_trajectory(
 
     if kind == "npz":
         raw = _read_npz(path, allow_pickle)
+        if "arena" not in raw:
+            raw["meta"]["arena_source"] = "bounding box"  # the world infers it
         if arg_scale is not None:
             raise InputError(
                 f"{path}: scale applies to pixel data (CSV or idtracker.ai files); a .npz"

@@ -136,7 +136,7 @@ def _arena(traj: Trajectory, given: dict, radius: float, boundary: Value, jumps,
         how = "period of the wrap-around jumps"
         return Value(size, unit, how, "high"), (float(lo[0]), float(lo[1]))
     shift = np.asarray(traj.meta.get("shift", (0.0, 0.0)), dtype=float)
-    walls = [estimate.wall_sides(pos[..., a], radius, -shift[a]) for a in (0, 1)]
+    walls = [estimate.wall_sides(pos[..., a], radius, shift[a]) for a in (0, 1)]
     size = tuple(float(w[1] - w[0]) for w, _ in walls)
     how = "; ".join(f"{name}: {h}" for name, (_, h) in zip("xy", walls, strict=True))
     touched = sum(h.count("touched") for _, h in walls)
