@@ -181,7 +181,7 @@ def test_csv_frames_missing_entirely_and_string_ids(tmp_path):
     t = read_trajectory(path)
     assert t.frames == 4 and t.meta["ids"] == ["ant", "bee"]
     assert np.isnan(t.positions[1:3]).all()
-    assert t.dt == 1.0 and t.meta["dt_source"] == "default"
+    assert t.dt == 1.0 and t.meta["dt_source"] == "unknown"  # times in frames
     assert t.arena == (5.0, 5.0) and t.meta["arena_source"] == "bounding box"
     out, _ = clean(t)
     np.testing.assert_allclose(out.positions[:, 1, 0], [1, 2, 3, 4])
@@ -202,7 +202,7 @@ def test_csv_negative_coordinates_are_shifted_for_bounding_box(tmp_path):
 
 def test_csv_pixels_with_scale_and_arena(tmp_path):
     path = write_text(tmp_path / "px.csv", "frame,id,x,y\n0,0,150,200\n1,0,400,0\n2,0,0,800\n")
-    t = read_trajectory(path, scale=100, arena=(8, 8))
+    t = read_trajectory(path, scale=100, arena=(8, 8), y_down=True)
     # x_m = x_px / 100; y_m = 8 - y_px / 100 (image y grows downward, the top row is north)
     np.testing.assert_allclose(t.positions[:, 0], [[1.5, 6.0], [4.0, 8.0], [0.0, 0.0]])
     assert t.scale == 100.0 and t.meta["units"] == "pixels"
@@ -210,9 +210,13 @@ def test_csv_pixels_with_scale_and_arena(tmp_path):
 
 def test_csv_pixels_with_scale_no_arena(tmp_path):
     path = write_text(tmp_path / "px.csv", "frame,id,x,y\n0,0,150,200\n1,0,400,100\n")
-    t = read_trajectory(path, scale=50)
+    t = read_trajectory(path, scale=50, y_down=True)
     # y_m = -y_px / 50 -> -4, -2; shifted so the southernmost is 0 -> 0, 2
     np.testing.assert_allclose(t.positions[:, 0], [[3.0, 0.0], [8.0, 2.0]])
+    # --scale alone only converts units: a CSV's y axis points up unless --y-down
+    up = read_trajectory(path, scale=50)
+    np.testing.assert_allclose(up.positions[:, 0], [[3.0, 4.0], [8.0, 2.0]])
+    assert up.meta["y_axis"] == "up" and up.meta["length_unit"] == "m"
     assert t.arena == (8.0, 2.0)
 
 
@@ -324,11 +328,18 @@ def test_idtracker_scale_fitted_to_arena(tmp_path):
     np.testing.assert_allclose(t.positions[:, 0], [[0.0, 3.0], [4.0, 1.0]])
 
 
-def test_idtracker_needs_scale_or_arena(tmp_path):
+def test_idtracker_without_scale_stays_in_pixels_y_up(tmp_path):
+    xy = idtracker_array()
     path = tmp_path / "t.npy"
-    np.save(path, idtracker_array())
-    with pytest.raises(InputError, match="in pixels; pass --scale"):
-        read_trajectory(path)
+    np.save(path, xy)
+    t = read_trajectory(path)
+    assert t.meta["length_unit"] == "px" and t.meta["y_axis"] == "down"
+    assert t.meta["dt_source"] == "unknown"
+    np.testing.assert_allclose(t.positions[..., 0], xy[..., 0])
+    # y flipped (image rows grow downward), then shifted so that the top row is the max
+    np.testing.assert_allclose(t.positions[..., 1], np.nanmax(xy[..., 1]) - xy[..., 1])
+    up = read_trajectory(path, y_down=False)
+    np.testing.assert_allclose(up.positions[..., 1], xy[..., 1])
 
 
 def test_raw_pickle_file(tmp_path):

@@ -1,0 +1,181 @@
+"""The world from the observation: planted worlds recovered, units and axes, periodic
+arenas, warnings and overrides (docs/model.md, "The world from the observation")."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from swarmrules.config import SearchConfig, SimConfig
+from swarmrules.observation import read_trajectory, write_csv_long, write_trajectory
+from swarmrules.synthetic import observe
+from swarmrules.trees import parse_tree
+from swarmrules.world import extract_in_world, given_by_file, infer_world
+from swarmrules.world.estimate import tick_frames, wall_sides
+
+EXHAUSTIVE = SearchConfig(method="exhaustive", leaves=3)
+
+
+def camera(ticks: np.ndarray, k: int) -> np.ndarray:
+    """k frames per tick, positions linear between ticks."""
+    a, b = ticks[:-1], ticks[1:]
+    f = (np.arange(k) / k)[None, :, None, None]
+    inner = (a[:, None] + f * (b - a)[:, None]).reshape(-1, *ticks.shape[1:])
+    return np.concatenate([inner, ticks[-1:]])
+
+
+def csv_file(path, positions, arena):
+    from swarmrules.observation import Trajectory
+
+    write_csv_long(Trajectory(positions=positions, dt=1.0, arena=arena), path)
+    return path
+
+
+@pytest.fixture(scope="module")
+def planted():
+    """A swarm in a small, slow world: radius 5 cm, 0.3 m/s, ticks of 0.5 s."""
+    world = {"radius": 0.05, "sensing": 0.1, "speed": 0.3, "tick": 0.5}
+    cfg = SimConfig(arena=(1.6, 1.6), agents=12, ticks=40, **world)
+    return cfg, observe(parse_tree("aggregation, north_east, random"), cfg, 3)
+
+
+def test_tick_frames_of_interpolated_ticks():
+    rng = np.random.default_rng(0)
+    ticks = np.cumsum(rng.normal(size=(41, 6, 2)), axis=0)  # a new heading every tick
+    k, phase, conf, _ = tick_frames(camera(ticks, 5)[2:])  # the file starts mid-tick
+    assert (k, phase) == (5, 3) and conf == "high"
+    assert tick_frames(ticks)[0] == 1
+
+
+def test_wall_sides_by_hand():
+    x = np.array([0.25, 0.25, 0.25, 3.0, 5.0])  # three at the low wall, none at the high
+    (lo, hi), how = wall_sides(x, 0.25, zero=0.0)
+    assert (lo, hi) == (0.0, 5.25)
+    assert "low side touched" in how and "lower bound" in how
+    (lo, hi), how = wall_sides(np.array([1.0, 2.0, 6.0]), 0.25, zero=0.0)
+    assert (lo, hi) == (0.0, 6.25) and "file's zero" in how
+
+
+def test_planted_world_inferred_from_csv_at_4_frames_per_tick(planted, tmp_path):
+    cfg, truth = planted
+    path = csv_file(tmp_path / "o.csv", camera(truth.positions, 4), cfg.arena)
+    traj = read_trajectory(path, fps=8.0)  # 4 frames per 0.5 s tick
+    world, ticked, warnings = infer_world(traj)
+    assert warnings == []
+    assert world.tick_frames == 4 and world.tick.value == pytest.approx(0.5)
+    assert world.speed.value == pytest.approx(0.3, rel=0.02)
+    assert world.radius.value == pytest.approx(0.05, rel=0.02)
+    w, h = world.arena.value
+    assert w == pytest.approx(1.6, rel=0.05) and h == pytest.approx(1.6, rel=0.05)
+    assert world.boundary.value == "walls"
+    np.testing.assert_allclose(ticked.positions, truth.positions, atol=1e-12)
+
+
+def test_same_tree_in_m_mm_and_px(planted, tmp_path):
+    cfg, truth = planted
+    found = []
+    for name, factor in (("m", 1.0), ("mm", 1000.0)):
+        path = csv_file(tmp_path / f"{name}.csv", truth.positions * factor, cfg.arena)
+        found.append(extract_in_world(read_trajectory(path, fps=2.0), EXHAUSTIVE))
+    for px_per_m in (20.0, 200.0):  # idtracker.ai: pixels, y down from the top wall
+        px = truth.positions * px_per_m
+        px[..., 1] = cfg.arena[1] * px_per_m - px[..., 1]
+        path = tmp_path / f"px{px_per_m:g}.npy"
+        np.save(path, px)
+        os.chmod(path, 0o600)
+        found.append(extract_in_world(read_trajectory(path, fps=2.0), EXHAUSTIVE))
+    trees = {f.result.tree.canonical for f in found}
+    assert trees == {parse_tree("aggregation, north_east, random").canonical}
+    radii = [f.world.radius.value for f in found]
+    np.testing.assert_allclose(radii, [0.05, 50.0, 1.0, 10.0], rtol=1e-6)
+
+
+def vicsek(seed=0, n=60, size=10.0, speed=0.3, noise=0.3, reach=1.0, steps=150):
+    """A tiny Vicsek flock in a periodic square: each step every particle takes the mean
+    heading of those within ``reach`` (minimum image), plus uniform noise."""
+    rng = np.random.default_rng(seed)
+    pos = rng.random((n, 2)) * size
+    theta = rng.uniform(-np.pi, np.pi, n)
+    out = [pos.copy()]
+    for _ in range(steps):
+        d = pos[:, None] - pos[None]
+        d -= size * np.round(d / size)
+        near = (d**2).sum(axis=2) <= reach**2
+        theta = np.arctan2(near @ np.sin(theta), near @ np.cos(theta))
+        theta += rng.uniform(-noise / 2, noise / 2, n)
+        pos = np.mod(pos + speed * np.column_stack([np.cos(theta), np.sin(theta)]), size)
+        out.append(pos.copy())
+    return np.stack(out)
+
+
+def test_vicsek_flock_is_periodic(tmp_path):
+    path = csv_file(tmp_path / "v.csv", vicsek(), (10.0, 10.0))
+    world, _, _ = infer_world(read_trajectory(path, fps=1.0))
+    assert world.boundary.value == "periodic"
+    w, h = world.arena.value
+    assert w == pytest.approx(10.0, rel=0.05) and h == pytest.approx(10.0, rel=0.05)
+    assert world.speed.value == pytest.approx(0.3, rel=0.02)
+
+
+def test_simulated_npz_carries_its_world(tmp_path):
+    cfg = SimConfig(agents=8, ticks=10, speed=0.5, tick=2.0, radius=0.2, sensing=0.7)
+    traj = observe(parse_tree("R"), cfg, 1)
+    back = read_trajectory(write_trajectory(traj, tmp_path / "o.npz"))
+    assert back == traj
+    assert back.world == {
+        "tick": 2.0,
+        "speed": 0.5,
+        "radius": 0.2,
+        "sensing": 0.7,
+        "boundary": "walls",
+    }
+    world, _, _ = infer_world(back, given_by_file(back))
+    assert {world.speed.value, world.radius.value, world.sensing.value} == {0.5, 0.2, 0.7}
+    assert world.tick.confidence == "exact" and world.tick.value == 2.0
+
+
+def test_csv_without_fps_warns_and_counts_frames(cli, planted, tmp_path):
+    cfg, truth = planted
+    path = csv_file(tmp_path / "o.csv", truth.positions, cfg.arena)
+    code, out, err = cli("extract", path, "--search", "exhaustive", "--leaves", 1, "--json")
+    assert code == 0, err
+    assert "warning: the file holds no frame rate" in err
+    world = json.loads(out)["world"]
+    assert world["units"]["time"] == "frame" and world["frame_interval"]["confidence"] == "none"
+    assert world["speed"]["value"] == pytest.approx(0.15, rel=0.02)  # 0.3 m/s x 0.5 s
+
+
+def test_flags_override_inferred_values(cli, planted, tmp_path):
+    cfg, truth = planted
+    path = csv_file(tmp_path / "o.csv", truth.positions, cfg.arena)
+    args = ("--search", "exhaustive", "--leaves", 1, "--json", "--fps", 2)
+    code, out, err = cli("extract", path, *args, "--radius", 0.04, "--sensing", 0.3)
+    assert code == 0, err
+    world = json.loads(out)["world"]
+    assert world["radius"] == {
+        "value": 0.04,
+        "unit": "file unit",
+        "how": "--radius",
+        "confidence": "exact",
+    }
+    assert world["sensing"]["value"] == 0.3 and world["sensing"]["how"] == "--sensing"
+    assert world["speed"]["confidence"] != "exact"  # still inferred
+
+
+def test_sizes_that_do_not_fit_are_refused_before_search(cli, planted, tmp_path):
+    cfg, truth = planted
+    path = csv_file(tmp_path / "o.csv", truth.positions, cfg.arena)
+    code, _, err = cli("extract", path, "--fps", 2, "--radius", 0.5)
+    assert code == 2
+    assert err.startswith("error: 12 agents of radius 0.5 file unit do not fit")
+
+
+def test_overlapping_start_warns(planted, tmp_path):
+    cfg, truth = planted
+    pos = truth.positions.copy()
+    pos[0, 1] = pos[0, 0] + [0.03, 0.0]  # two agents 3 cm apart: radius 5 cm
+    path = csv_file(tmp_path / "o.csv", pos, cfg.arena)
+    traj = read_trajectory(path, fps=2.0)
+    _, _, warnings = infer_world(traj, {"radius": (0.05, "--radius")})
+    assert any("overlap in the first frame" in w for w in warnings)
