@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from swarmrules.config import SearchConfig, SimConfig
+from swarmrules.errors import InputError
 from swarmrules.observation import read_trajectory
 from swarmrules.search import extract
 from swarmrules.synthetic import observe
@@ -164,10 +165,18 @@ def run_target(i: int, seed: int, max_agents: int, search: SearchConfig, tmp: Pa
     t0 = time.perf_counter()
     known = extract(dataclasses.replace(truth, world=None), search, cfg)
     t1 = time.perf_counter()
-    traj = read_trajectory(path, allow_pickle=True, **opts)
-    found = extract_in_world(traj, search, given_by_file(traj))
-    t2 = time.perf_counter()
     separation = "separation" in tree.names
+    try:
+        traj = read_trajectory(path, allow_pickle=True, **opts)
+        found = extract_in_world(traj, search, given_by_file(traj))
+    except InputError as exc:  # counted as a miss, with the message
+        return {"index": i, "tree": tree.text, "world": w, "error": str(exc)} | {
+            "true_world_exact": known.tree.canonical == tree.canonical,
+            "inferred_exact": False,
+            "errors": {},
+            "seconds_true_world": t1 - t0,
+        }
+    t2 = time.perf_counter()
     return {
         "index": i,
         "tree": tree.text,
@@ -182,6 +191,10 @@ def run_target(i: int, seed: int, max_agents: int, search: SearchConfig, tmp: Pa
         "seconds_inferred": t2 - t1,
         "seconds_infer_world": found.infer_seconds,
     }
+
+
+def _mean(records: list[dict], key: str) -> float:
+    return float(np.mean([r[key] for r in records if key in r]))
 
 
 def summarise(records: list[dict]) -> dict:
@@ -204,8 +217,10 @@ def summarise(records: list[dict]) -> dict:
         "errors": errors,
         "boundaries": sorted({r["world"]["boundary"] for r in records}),
         "mean_seconds_true_world": float(np.mean([r["seconds_true_world"] for r in records])),
-        "mean_seconds_inferred": float(np.mean([r["seconds_inferred"] for r in records])),
-        "mean_seconds_infer_world": float(np.mean([r["seconds_infer_world"] for r in records])),
+        "failed": [r["index"] for r in records if "error" in r],
+        "mean_seconds_inferred": _mean(records, "seconds_inferred"),
+        "mean_seconds_infer_world": _mean(records, "seconds_infer_world"),
+        "max_seconds_infer_world": max(r.get("seconds_infer_world", 0.0) for r in records),
     }
 
 
@@ -223,6 +238,9 @@ def main(argv=None) -> int:
             r = run_target(i, args.seed, args.max_agents, search, Path(tmp))
             records.append(r)
             w = r["world"]
+            if "error" in r:
+                print(f"{i:3d} {r['tree']:45s} error: {r['error']}", flush=True)
+                continue
             print(
                 f"{i:3d} {r['tree']:45s} true {int(r['true_world_exact'])} inferred"
                 f" {int(r['inferred_exact'])}  {w['format']} {w['unit']} k={w['frames_per_tick']}"

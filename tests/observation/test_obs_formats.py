@@ -496,7 +496,7 @@ def test_detect_format(tmp_path, traj):
         ({"scale": 1e15}, "scale must be a positive number of pixels per metre up to"),
         ({"arena": (8, -8)}, "arena height must be a positive"),
         ({"arena": (0, 8)}, "arena width must be a positive"),
-        ({"arena": (1e9, 8)}, "up to 10000"),
+        ({"arena": (1e10, 8)}, "up to 1e\\+09"),
         ({"arena": (8, 8, 8)}, "arena must be"),
     ],
 )
@@ -507,7 +507,7 @@ def test_bad_arguments(tmp_path, kw, message):
 
 
 def test_bounding_box_too_large(tmp_path):
-    path = write_text(tmp_path / "big.csv", "frame,id,x,y\n0,0,1,1\n1,0,50000,2\n")
+    path = write_text(tmp_path / "big.csv", "frame,id,x,y\n0,0,1,1\n1,0,5e10,2\n")
     with pytest.raises(InputError, match="too large for an arena .is the file in pixels"):
         read_trajectory(path)
 

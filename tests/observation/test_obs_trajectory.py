@@ -87,8 +87,8 @@ def test_bad_arena(arena):
 
 
 def test_absurd_arena():
-    with pytest.raises(InputError, match="up to 10000"):
-        make(arena=(1e6, 1e6))
+    with pytest.raises(InputError, match="up to 1e\\+09"):
+        make(arena=(1e10, 1e10))
 
 
 def test_square_arena_from_one_number():

@@ -749,7 +749,7 @@ def read_trajectory(
             known = check_arena((float(hi[0]), float(hi[1])))
         except InputError as exc:
             raise InputError(
-                f"{path}: the positions span {hi[0]:g} x {hi[1]:g} m, too large for an arena"
+                f"{path}: the positions span {hi[0]:g} x {hi[1]:g}, too large for an arena"
                 " (is the file in pixels? pass --scale)"
             ) from exc
     else:

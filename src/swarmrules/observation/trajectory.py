@@ -34,7 +34,7 @@ from swarmrules.errors import InputError
 
 __all__ = ["Trajectory", "clean", "resample", "MAX_ARENA", "MAX_SCALE"]
 
-MAX_ARENA = 1e4  # metres, the same bound as SimConfig.arena
+MAX_ARENA = 1e9  # in the file's length unit (mm, px, ...); the model rescales it
 MAX_SCALE = 1e9  # pixels per metre (1 nm per pixel)
 _REL_TOL = 1e-9
 
@@ -191,7 +191,7 @@ def check_arena(arena: Any) -> tuple[float, float]:
     for name, v in (("width", w), ("height", h)):
         if not (math.isfinite(v) and 0 < v <= MAX_ARENA):
             raise InputError(
-                f"arena {name} must be a positive number of metres up to {MAX_ARENA:g}, got {v:g}"
+                f"arena {name} must be a positive number up to {MAX_ARENA:g}, got {v:g}"
             )
     return (w, h)
 
