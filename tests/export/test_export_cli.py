@@ -165,3 +165,43 @@ def test_failed_export_keeps_an_existing_file(cli, tmp_path):
     code, out, err = cli("export", "flocking", "--format", "json", "-o", target)
     assert_one_error(code, out, err, "flocking")
     assert target.read_text() == "old"
+
+
+ROBOT = {
+    "speed": 0.3,
+    "speed_unit": "m/s",
+    "tick": 0.5,
+    "tick_unit": "s",
+    "sensing": 0.1,
+    "radius": 0.05,
+    "length_unit": "m",
+}
+
+
+def test_exports_carry_the_observed_world(cli, result_json):
+    data = json.loads(result_json.read_text())
+    result_json.write_text(json.dumps(data | {"robot": ROBOT}))
+    code, out, err = cli("export", result_json, "--format", "btcpp")
+    assert code == 0, err
+    seq = ET.fromstring(out).find("BehaviorTree/Sequence")
+    script = seq[0]
+    assert script.tag == "Script" and script.get("name") == "world"
+    assert script.get("code") == "speed:=0.3; tick:=0.5; sensing:=0.1; radius:=0.05"
+    assert "speed 0.3 m/s, tick 0.5 s, sensing 0.1 m edge to edge" in out
+    xml = result_json.with_suffix(".xml")
+    xml.write_text(out)
+    code, back, _ = cli("export", xml, "--format", "json")  # the Script is not an action
+    assert code == 0 and parse_tree("A NE R").to_json() == json.dumps(json.loads(back))
+    code, out, _ = cli("export", result_json, "--format", "pytrees")
+    # separation senses centres within sensing + 2 radii = 0.2 m
+    assert "\nSENSING = 0.2\n" in out and "\nSPEED = 0.3\nTICK = 0.5\n" in out
+    code, out, _ = cli("export", result_json, "--format", "pytrees", "--sensing", 0.3)
+    assert "\nSENSING = 0.4\n" in out and "\nSENSING_EDGE = 0.3\n" in out
+
+
+def test_sensing_is_edge_to_edge_and_the_old_option_still_works(cli):
+    code, out, _ = cli("export", "S", "--format", "pytrees", "--sensing", 0.5, "--radius", 0.1)
+    assert code == 0 and "\nSENSING = 0.7\n" in out
+    code, out, err = cli("export", "S", "--format", "pytrees", "--sensing-distance", 2)
+    assert code == 0 and "\nSENSING = 2.0\n" in out
+    assert "warning: --sensing-distance is deprecated" in err

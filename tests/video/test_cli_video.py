@@ -39,7 +39,7 @@ def test_render_command(cli, tmp_path):
     obs = tmp_path / "o.npz"
     assert cli("simulate", "A R", "--agents", 6, "--ticks", 5, "-o", obs)[0] == 0
     video = tmp_path / "o.avi"
-    code, out, err = cli("render", obs, "-o", video, "--fps", 4, "--margin", 10, "--json")
+    code, out, err = cli("render", obs, "-o", video, "--video-fps", 4, "--margin", 10, "--json")
     assert code == 0, err
     info = json.loads(out)
     assert info["frames"] == 21 and info["codec"] == "MJPG"

@@ -7,7 +7,7 @@ import math
 import sys
 from pathlib import Path
 
-from swarmrules.cli.args import positive_float
+from swarmrules.cli.args import Deprecated, positive_float
 from swarmrules.config import SimConfig
 from swarmrules.errors import InputError
 from swarmrules.export import FORMATS, SUFFIXES, export_tree, load_source
@@ -32,11 +32,24 @@ def add_parser(sub) -> None:
     )
     p.add_argument("-o", "--output", metavar="FILE", help="write here instead of stdout")
     p.add_argument(
+        "--sensing",
+        type=positive_float,
+        metavar="LENGTH",
+        help="sensing range of separation, body edge to body edge, in the result's length"
+        " unit (default: the result's world, else 0.5 m)",
+    )
+    p.add_argument(
+        "--radius",
+        type=positive_float,
+        metavar="LENGTH",
+        help="agent body radius, in the result's length unit (default: the result's world,"
+        " else 0.25 m)",
+    )
+    p.add_argument(
         "--sensing-distance",
         type=positive_float,
-        metavar="M",
-        help="pytrees: centre distance sensed by separation (default: the result's "
-        "simulation, else 1.0 m)",
+        action=Deprecated,
+        new="--sensing (edge to edge) and --radius",
     )
     p.set_defaults(run=run)
 
@@ -52,16 +65,38 @@ def choose_format(fmt: str | None, output: str | None) -> str:
 
 
 def _sensing(distance: float | None, sim: SimConfig | None):
-    """--sensing-distance overrides the result's; perception comes from the result."""
+    """A centre distance overrides the result's; perception comes from the result."""
     if distance is None:
         return sim
     return distance, sim.perception_range if sim else math.inf
 
 
+def _robot(args: argparse.Namespace, robot: dict | None) -> dict | None:
+    """The result's world with --sensing/--radius applied."""
+    if robot is None or (args.sensing is None and args.radius is None):
+        return robot
+    changed = {"sensing": args.sensing, "radius": args.radius}
+    return robot | {k: v for k, v in changed.items() if v is not None}
+
+
+def _distance(args: argparse.Namespace, robot: dict | None) -> float | None:
+    """Separation's centre distance from the flags (the world has it otherwise)."""
+    if args.sensing_distance is not None:
+        return args.sensing_distance
+    if robot is not None or (args.sensing is None and args.radius is None):
+        return None
+    defaults = SimConfig()
+    sensing = defaults.sensing if args.sensing is None else args.sensing
+    radius = defaults.radius if args.radius is None else args.radius
+    return sensing + 2 * radius
+
+
 def run(args: argparse.Namespace) -> int:
     fmt = choose_format(args.format, args.output)
     source = load_source(args.result)
-    text = export_tree(source.tree, fmt, _sensing(args.sensing_distance, source.sim))
+    robot = _robot(args, source.robot)
+    sensing = _sensing(_distance(args, robot), source.sim)
+    text = export_tree(source.tree, fmt, sensing, robot)
     if args.output:
         atomic_write(args.output, lambda f: f.write(text.encode("utf-8")))
         print(f"wrote {args.output} ({fmt}): {source.tree.text}")

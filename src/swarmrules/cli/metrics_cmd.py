@@ -9,10 +9,11 @@ import sys
 
 import numpy as np
 
+from swarmrules.cli.args import Deprecated, positive_float
 from swarmrules.cli.common import add_input_options, load_trajectory, warn
-from swarmrules.config import SimConfig
 from swarmrules.metrics import CHANNELS, compute_metrics
 from swarmrules.observation import atomic_write, clean
+from swarmrules.world import given_by_file, infer_world
 
 
 def add_parser(sub) -> None:
@@ -25,20 +26,42 @@ def add_parser(sub) -> None:
     p.add_argument("-o", "--output", help="write CSV here instead of stdout")
     p.add_argument("--json", action="store_true", help="print JSON {channel: [values]}")
     p.add_argument(
+        "--sensing",
+        type=positive_float,
+        help="sensing range for local density, body edge to body edge (length); default:"
+        " one body length of the inferred (or --radius) radius",
+    )
+    p.add_argument(
+        "--radius", type=positive_float, help="agent body radius (length); default: inferred"
+    )
+    p.add_argument(
         "--sensing-distance",
-        type=float,
-        default=SimConfig().sensing_distance,
-        help="centre distance for local density (default 1.0 m)",
+        type=positive_float,
+        action=Deprecated,
+        new="--sensing (edge to edge) and --radius",
     )
     add_input_options(p)
     p.set_defaults(run=run)
+
+
+def sensing_distance(args: argparse.Namespace, traj) -> float:
+    """Centre-to-centre distance of local density: --sensing plus two radii (given,
+    from the file, or inferred), or the deprecated --sensing-distance as it was."""
+    if args.sensing_distance is not None:
+        return args.sensing_distance
+    given = given_by_file(traj)
+    for name in ("radius", "sensing"):
+        if getattr(args, name) is not None:
+            given[name] = (getattr(args, name), f"--{name}")
+    world, _, _ = infer_world(traj, given)
+    return float(world.sensing.value) + 2 * float(world.radius.value)
 
 
 def run(args: argparse.Namespace) -> int:
     traj, warnings = clean(load_trajectory(args))
     for w in warnings:
         warn(w)
-    m = compute_metrics(traj.positions, sensing_distance=args.sensing_distance)
+    m = compute_metrics(traj.positions, sensing_distance=sensing_distance(args, traj))
     if args.json:
         print(
             json.dumps(

@@ -6,7 +6,7 @@ import argparse
 import json
 from typing import TYPE_CHECKING
 
-from swarmrules.cli.args import nonneg_int, positive_float, positive_int, seed_int
+from swarmrules.cli.args import Deprecated, nonneg_int, positive_float, positive_int, seed_int
 from swarmrules.cli.common import progress_bar
 from swarmrules.config import SimConfig
 from swarmrules.errors import InputError
@@ -52,11 +52,14 @@ def add_render_options(p: argparse.ArgumentParser, *, standalone: bool) -> None:
     g.add_argument("--px-per-m", type=positive_float, default=64.0, help="pixels per metre (64)")
     g.add_argument("--margin", type=nonneg_int, default=0, help="pixels of surround (0)")
     g.add_argument(
-        "--fps",
+        "--video-fps",
         dest="video_fps",
         metavar="FPS",
         type=positive_float,
         help="video frames per second of trajectory time (default: 10 per tick)",
+    )
+    g.add_argument(
+        "--fps", dest="video_fps", type=positive_float, action=Deprecated, new="--video-fps"
     )
     if standalone:
         g.add_argument("--radius", type=positive_float, help="agent radius in metres (0.25)")

@@ -29,27 +29,49 @@ CAMEL_NAMES: tuple[str, ...] = tuple(
 _BY_CAMEL = {name: i for i, name in enumerate(CAMEL_NAMES)}
 
 
+WORLD_SCRIPT = "world"  # the Script node that sets the world's blackboard entries
+WORLD_ENTRIES = ("speed", "tick", "sensing", "radius")
+
+
 def camel_name(action: int) -> str:
     """The node ID of an action: ``north_east`` -> ``NorthEast``."""
     return CAMEL_NAMES[action]
 
 
 # ------------------------------------------------------------------------------ export
-def to_btcpp(tree: Tree) -> str:
-    """The tree as a pretty-printed BehaviorTree.CPP v4 XML document."""
+def to_btcpp(tree: Tree, robot: dict | None = None) -> str:
+    """The tree as a pretty-printed BehaviorTree.CPP v4 XML document. ``robot`` (the
+    observed world's speed, tick, sensing and radius, see ``World.robot_settings``) is
+    written as a built-in ``<Script name="world">`` first in the Sequence, which sets
+    those blackboard entries, so a robot runs the tree at the observed speed and range."""
     exportable(tree)
     root = ET.Element("root", BTCPP_format="4", main_tree_to_execute=MAIN_TREE)
     root.append(ET.Comment(f" swarmrules controller: {tree.text} "))
-    root.append(_behavior_tree(tree))
+    if robot:
+        root.append(ET.Comment(" " + world_comment(robot) + " "))
+    root.append(_behavior_tree(tree, robot))
     root.append(_nodes_model(tree))
     ET.indent(root, space="  ")
     body = ET.tostring(root, encoding="unicode", short_empty_elements=True)
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + body + "\n"
 
 
-def _behavior_tree(tree: Tree) -> ET.Element:
+def world_comment(robot: dict) -> str:
+    """One line: the world a robot should run the tree in, with units."""
+    length = robot["length_unit"]
+    return (
+        f"world: speed {robot['speed']:.6g} {robot['speed_unit']}, tick {robot['tick']:.6g}"
+        f" {robot['tick_unit']}, sensing {robot['sensing']:.6g} {length} edge to edge,"
+        f" radius {robot['radius']:.6g} {length}"
+    )
+
+
+def _behavior_tree(tree: Tree, robot: dict | None = None) -> ET.Element:
     bt = ET.Element("BehaviorTree", ID=MAIN_TREE)
     seq = ET.SubElement(bt, "Sequence")
+    if robot:
+        code = "; ".join(f"{k}:={robot[k]!r}" for k in WORLD_ENTRIES)
+        ET.SubElement(seq, "Script", name=WORLD_SCRIPT, code=code)
     for leaf in tree.leaves:
         ET.SubElement(seq, camel_name(leaf), {"name": ACTIONS[leaf], PORT: "{" + PORT + "}"})
     return bt
@@ -74,7 +96,10 @@ def from_btcpp(text: str | bytes) -> Tree:
     """
     root = _parse(text)
     seq = _main_sequence(_main_tree(root))
-    leaves = tuple(_leaf(child) for child in seq)
+    children = list(seq)
+    if children and children[0].tag == "Script" and children[0].get("name") == WORLD_SCRIPT:
+        children = children[1:]  # the world's settings, not an action
+    leaves = tuple(_leaf(child) for child in children)
     if not leaves:
         raise InputError("the Sequence of the BehaviorTree.CPP file has no children")
     return Tree(leaves)

@@ -55,6 +55,7 @@ class Source:
 
     tree: Tree
     sim: SimConfig | None = None
+    robot: dict | None = None  # the observed world's speed, tick, sensing, radius
 
 
 # ------------------------------------------------------------------------------ export
@@ -64,13 +65,14 @@ def to_json_text(tree: Tree) -> str:
     return json.dumps(json.loads(tree.to_json()), indent=2) + "\n"
 
 
-def export_tree(tree: Tree, fmt: str, sim: Sensing = None) -> str:
+def export_tree(tree: Tree, fmt: str, sim: Sensing = None, robot: dict | None = None) -> str:
     """The tree as text in ``fmt`` (one of ``FORMATS``); ``sim`` (the sensing ranges, see
-    ``pytrees.sensing_ranges``) is used by pytrees only."""
+    ``pytrees.sensing_ranges``) is used by pytrees only; ``robot`` (the observed world,
+    ``World.robot_settings``) by btcpp and pytrees."""
     if fmt == "btcpp":
-        return to_btcpp(tree)
+        return to_btcpp(tree, robot)
     if fmt == "pytrees":
-        return to_pytrees_script(tree, sim)
+        return to_pytrees_script(tree, sim, robot)
     if fmt == "json":
         return to_json_text(tree)
     if fmt == "dot":
@@ -136,7 +138,8 @@ def _from_json(text: str, origin: str) -> Source:
     if "type" in data and "children" in data:
         return Source(Tree.from_json(text))
     if "leaves" in data or "tree" in data:
-        return Source(_result_tree(data, origin), _result_sim(data.get("sim"), origin))
+        robot = _result_robot(data.get("robot"), origin)
+        return Source(_result_tree(data, origin), _result_sim(data.get("sim"), origin), robot)
     raise InputError(
         f"{origin}: a JSON object with neither 'leaves'/'tree' (result.json) "
         "nor 'type'/'children' (a tree)"
@@ -158,6 +161,20 @@ def _result_tree(data: dict, origin: str) -> Tree:
     if len(trees) == 2 and trees[0] != trees[1]:
         raise InputError(f"{origin}: 'leaves' and 'tree' disagree")
     return trees[0]
+
+
+def _result_robot(robot: object, origin: str) -> dict | None:
+    """The ``robot`` settings of a result.json (speed, tick, sensing, radius), if any."""
+    if robot is None:
+        return None
+    numbers = ("speed", "tick", "sensing", "radius")
+    ok = isinstance(robot, dict) and all(
+        isinstance(robot.get(k), int | float) and math.isfinite(robot[k]) for k in numbers
+    )
+    if not ok:
+        raise InputError(f"{origin}: 'robot' must hold numbers {', '.join(numbers)}")
+    units = ("speed_unit", "tick_unit", "length_unit")
+    return {k: robot[k] for k in numbers} | {k: str(robot.get(k, "")) for k in units}
 
 
 def _result_sim(sim: object, origin: str) -> SimConfig | None:

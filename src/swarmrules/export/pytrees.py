@@ -83,7 +83,7 @@ once on an example neighbourhood. On a robot, import it and each control step ca
 with `controller = build()`: move along (dx, dy) at full speed, or stay put when its norm
 is below 1e-9. Leave `heading` out to draw a fresh one for `random` each tick.
 Separation senses centres within SENSING m; aggregation, dispersion and clustering see
-the agents within PERCEPTION m.
+the agents within PERCEPTION m.{world}
 """
 
 '''
@@ -93,7 +93,7 @@ _FOOTER = """
 # ----------------------------------------------------------------------------- the tree
 TREE = {names}
 SENSING = {sensing}
-PERCEPTION = {perception}
+PERCEPTION = {perception}{constants}
 
 
 def build(namespace: str = NAMESPACE, seed: int | None = None) -> SwarmController:
@@ -108,14 +108,34 @@ if __name__ == "__main__":
 """
 
 
-def to_pytrees_script(tree: Tree, sensing: Sensing = None) -> str:
-    """A standalone Python script that rebuilds ``tree`` with py_trees and ticks it."""
+def to_pytrees_script(tree: Tree, sensing: Sensing = None, robot: dict | None = None) -> str:
+    """A standalone Python script that rebuilds ``tree`` with py_trees and ticks it.
+    ``robot`` (``World.robot_settings``): the observed world, written as SPEED, TICK,
+    RADIUS and SENSING_EDGE constants; SENSING is then its centre distance."""
     exportable(tree)
     distance, perception = sensing_ranges(sensing)
+    constants, world = "", ""
+    if robot:
+        distance = float(robot["sensing"]) + 2 * float(robot["radius"])
+        constants = "".join(
+            f"\n{name.upper()} = {float(robot[key])!r}"
+            for name, key in (("speed", "speed"), ("tick", "tick"), ("radius", "radius"))
+        )
+        constants += f"\nSENSING_EDGE = {float(robot['sensing'])!r}"
+        world = (
+            "\nThe observed world (lengths in "
+            + robot["length_unit"]
+            + "): move at SPEED "
+            + robot["speed_unit"]
+            + ", decide every TICK "
+            + robot["tick_unit"]
+            + "."
+        )
     footer = _FOOTER.format(
         names=json.dumps(tree.names),
         sensing=_float_literal(distance),
         perception=_float_literal(perception),
         text=tree.text,
+        constants=constants,
     )
-    return _HEADER.format(text=tree.text) + _runtime_body() + footer
+    return _HEADER.format(text=tree.text, world=world) + _runtime_body() + footer
