@@ -94,6 +94,16 @@ def test_extract_writes_the_report(cli, small_obs, tmp_path):
     assert saved["verdict"] == record["verdict"] and saved["fidelity"] == record["fidelity"]
     assert saved["alternatives"] == record["alternatives"]
     assert (out / "report.html").exists() and (out / "metrics.png").exists()
+    # the world of the file (simulate stores it) in result.json and in the report's table
+    assert saved["world"]["speed"] == {
+        "value": 1.0,
+        "unit": "m/s",
+        "how": "from the file",
+        "confidence": "exact",
+    }
+    page = (out / "report.html").read_text()
+    assert "<h2>The observed world</h2>" in page
+    assert '<td>radius</td><td class="num">0.25 m</td><td>exact</td>' in page
 
 
 def test_text_output_and_no_report(cli, small_obs, tmp_path):

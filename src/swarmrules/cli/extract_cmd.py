@@ -31,6 +31,7 @@ from swarmrules.observation import detect_format, write_trajectory
 from swarmrules.report import assess, write_report
 from swarmrules.world import extract_in_world
 from swarmrules.world.infer import check_fit
+from swarmrules.world.record import world_rows
 
 
 def add_parser(sub) -> None:
@@ -180,16 +181,6 @@ def _write_outputs(out: Path, traj, record: dict, judged=None) -> None:
         record["report"] = str(write_report(out, judged, record))
 
 
-def _value_text(v: dict) -> str:
-    value = v["value"]
-    body = (
-        " x ".join(f"{x:.4g}" for x in value)
-        if isinstance(value, list)
-        else (f"{value:.4g}" if isinstance(value, float) else str(value))
-    )
-    return f"{body} {v['unit']}".strip()
-
-
 def _print_text(record: dict, out: Path | None) -> None:
     if record["true_tree"]:
         print(f"true tree:      {record['true_tree']}")
@@ -204,9 +195,8 @@ def _print_text(record: dict, out: Path | None) -> None:
     print(f"verdict:        {record['verdict']} ({record['verdict_explanation']})")
     print(f"fidelity:       {record['fidelity']['words']}")
     print("world:")
-    for name, v in record["world"].items():
-        if isinstance(v, dict) and "how" in v:
-            print(f"  {name:15s} {_value_text(v):24s} {v['confidence']:7s} {v['how']}")
+    for name, value, confidence, how in world_rows(record["world"]):
+        print(f"  {name:15s} {value:24s} {confidence:7s} {how}")
     if out:
         print(f"results in {out}/")
     if record.get("report"):

@@ -18,6 +18,7 @@ from swarmrules.observation import atomic_write
 from swarmrules.report import figures
 from swarmrules.report.confidence import Assessment
 from swarmrules.trees import parse_tree
+from swarmrules.world.record import world_rows
 
 __all__ = ["FIGURES", "animation_data", "render_figures", "render_html", "write_report"]
 
@@ -251,6 +252,18 @@ def _alternatives_table(record: dict) -> str:
     return f"<table>{head}{''.join(rows)}</table>{note}{rule}"
 
 
+def _world_table(record: dict) -> str:
+    """The observed world: value, how it was obtained, confidence (docs/model.md)."""
+    if not record.get("world"):
+        return ""
+    head = "<tr><th>value</th><th></th><th>confidence</th><th>how obtained</th></tr>"
+    rows = "".join(
+        f'<tr><td>{_E(n)}</td><td class="num">{_E(v)}</td><td>{_E(c)}</td><td>{_E(h)}</td></tr>'
+        for n, v, c, h in world_rows(record["world"])
+    )
+    return f"<h2>The observed world</h2><table>{head}{rows}</table>"
+
+
 def _details(record: dict) -> str:
     keep = ("search", "sim", "versions", "warnings", "fidelity", "tracking")
     text = json.dumps({k: record[k] for k in keep if k in record}, indent=2)
@@ -274,6 +287,7 @@ def render_html(assessment: Assessment, record: dict, pngs: dict[str, bytes]) ->
         fig["learning_curve"],
         "<h2>Swarm metrics, observed and extracted</h2>",
         fig["metrics"],
+        _world_table(record),
         _details(record),
     ]
     return (

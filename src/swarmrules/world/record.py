@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-__all__ = ["Value", "World", "CONFIDENCE", "WORLD_KEYS"]
+__all__ = ["Value", "World", "CONFIDENCE", "WORLD_KEYS", "value_text", "world_rows"]
 
 # how sure a value is, best first: "exact" given by a flag or by the file itself
 CONFIDENCE = ("exact", "high", "medium", "low", "none")
@@ -33,15 +33,29 @@ class Value:
 
     def text(self) -> str:
         """The value with its unit, e.g. '0.25 m', '8 x 8 m', 'walls'."""
-        v = self.value
-        if isinstance(v, tuple):
-            body = " x ".join(f"{x:.4g}" for x in v)
-        elif isinstance(v, float):
-            body = f"{v:.4g}"
-        else:
-            body = str(v)
-        pm = f" ± {self.uncertainty:.2g}" if self.uncertainty else ""
-        return f"{body}{pm} {self.unit}".strip()
+        return value_text(self.to_dict())
+
+
+def value_text(v: dict) -> str:
+    """A value of ``World.to_dict`` with its unit, e.g. '0.25 m', '8 x 8 m', 'walls'."""
+    value = v["value"]
+    if isinstance(value, list):
+        body = " x ".join(f"{x:.4g}" for x in value)
+    elif isinstance(value, float):
+        body = f"{value:.4g}"
+    else:
+        body = str(value)
+    pm = f" ± {v['uncertainty']:.2g}" if v.get("uncertainty") else ""
+    return f"{body}{pm} {v['unit']}".strip()
+
+
+def world_rows(world: dict) -> list[tuple[str, str, str, str]]:
+    """(name, value with unit, confidence, how) per value of ``World.to_dict``."""
+    return [
+        (name.replace("_", " "), value_text(v), v["confidence"], v["how"])
+        for name, v in world.items()
+        if isinstance(v, dict) and "how" in v
+    ]
 
 
 def _json(v: object) -> object:
