@@ -24,7 +24,7 @@ __all__ = [
 
 MAX_TICK_FRAMES = 200  # longest decision tick looked for, in frames
 MIN_TICKS = 20  # a tick is accepted only if the observation spans at least this many
-_ACTIVE = 0.1  # a frame "changes heading" when its change is >= this share of the q90 frame
+_ACTIVE = 0.1  # a frame "changes heading" when its change is >= this share of the top 1%
 _LEAK_MAX = 0.1  # at most this share of active frames may lie between ticks
 _RHO_MAX = 0.25  # and at most this share of the change energy (relative to uniform)
 _SAMPLE_FRAMES = 400  # frames used for closest approaches (evenly spaced)
@@ -45,10 +45,11 @@ def _heading_changes(positions: np.ndarray, jumps: np.ndarray | None) -> np.ndar
     if jumps is not None:
         v = np.where(jumps.any(axis=2, keepdims=True), np.nan, v)
     lengths = np.linalg.norm(v, axis=2)
-    typical = np.nanquantile(lengths, 0.9) if np.isfinite(lengths).any() else 0.0
     change = np.zeros(positions.shape[0])
-    if not typical > 0:
+    moving = lengths[lengths > 0]  # NaN compares false: jumps are left out
+    if not moving.size:
         return change
+    typical = np.quantile(moving, 0.9)
     dv = np.linalg.norm(np.diff(v, axis=0), axis=2) / typical  # at frames 1 .. F-2
     change[1:-1] = np.nansum(np.minimum(dv, 1.0), axis=1)
     return change
@@ -73,7 +74,8 @@ def tick_frames(
     total = change.sum()
     if not total > 0:
         return 1, 0, "low", "the agents never turn: no tick can be seen"
-    active = change >= _ACTIVE * np.quantile(change[change > 0], 0.9)
+    top = np.sort(change)[-max(3, frames // 100) :]  # the strongest 1% (at least 3)
+    active = change >= _ACTIVE * top.mean()
     n_active = int(active.sum())
     best = (1, 0, 0.0)
     for k in range(2, k_max + 1):
