@@ -5,6 +5,7 @@ the only action that senses at a range. Everything is in model units."""
 from __future__ import annotations
 
 import dataclasses
+import itertools
 
 import numpy as np
 
@@ -15,8 +16,8 @@ from swarmrules.trees import ACTIONS, Tree
 __all__ = ["fit_sensing", "SENSING_GRID", "SensingFit"]
 
 # candidate ranges, edge to edge, in body lengths (the benchmark's worlds span 0.2 to 3)
-SENSING_GRID = tuple(np.geomspace(0.15, 4.0, 11))
-TREES = 3  # best trees with `separation` whose range is fitted
+SENSING_GRID = tuple(np.geomspace(0.15, 4.0, 9))
+TREES = 2  # best trees (with `separation`, and turned into it) whose range is fitted
 REFINE = 4  # extra ranges tried between the best grid range and its neighbours
 _TIE = 0.02  # scores within 2% of the best (and 1e-9) count as equally good
 _SEPARATION = ACTIONS.index("separation")
@@ -35,9 +36,30 @@ class SensingFit:
     tried: int
 
 
+def _with_separation(tree: Tree) -> list[Tree]:
+    """``tree`` with one or two of its leaves (any one of them, for up to 3 leaves any
+    subset) turned into `separation`: at a wrong range the search takes `random` or a
+    drift for a separation it cannot see."""
+    n = len(tree.leaves)
+    sizes = range(1, n + 1) if n <= 3 else (1, 2)
+    out = []
+    for size in sizes:
+        for idx in itertools.combinations(range(n), size):
+            leaves = tuple(_SEPARATION if i in idx else c for i, c in enumerate(tree.leaves))
+            out.append(Tree(leaves))
+    return out
+
+
 def _candidates(result: ExtractionResult) -> list[Tree]:
-    trees = [t for t, _ in result.ranking if _SEPARATION in t.leaves]
-    return trees[:TREES]
+    """The best trees holding `separation`, and the best trees with leaves turned into
+    it, without repeats (by multiset)."""
+    seen: dict[tuple, Tree] = {}
+    for t in [t for t, _ in result.ranking if _SEPARATION in t.leaves][:TREES]:
+        seen.setdefault(t.canonical, t)
+    for t, _ in result.ranking[:TREES]:
+        for v in _with_separation(t):
+            seen.setdefault(v.canonical, v)
+    return list(seen.values())
 
 
 def _scores(result, obs, trees, ranges) -> np.ndarray:
