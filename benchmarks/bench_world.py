@@ -51,7 +51,18 @@ def _log_uniform(rng, lo, hi):
 
 
 def draw_world(rng: np.random.Generator, max_agents: int) -> dict:
-    """A random world (metres, seconds) whose step per tick is 0.5-8 radii."""
+    """A random world (metres, seconds) whose step per tick is 0.5-8 radii, redrawn
+    until the simulator accepts it (a torus needs reaches below half its side)."""
+    while True:
+        w = _draw(rng, max_agents)
+        try:
+            sim_config(w)
+        except InputError:
+            continue
+        return w
+
+
+def _draw(rng: np.random.Generator, max_agents: int) -> dict:
     while True:
         radius = _log_uniform(rng, 0.01, 0.5)
         tick = _log_uniform(rng, 0.1, 2.0)
