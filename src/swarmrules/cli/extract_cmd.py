@@ -3,21 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import platform
 import sys
 from pathlib import Path
+
+import numpy as np
 
 from swarmrules import __version__
 from swarmrules.cli.args import nonneg_float, nonneg_int, positive_int, seed_int, unit_float
 from swarmrules.cli.common import (
     add_input_options,
     add_search_options,
-    add_sim_options,
+    add_world_options,
+    given_world,
     load_trajectory,
     progress_bar,
     search_options,
-    sim_config,
     warn,
     write_json,
 )
@@ -26,9 +29,10 @@ from swarmrules.cli.track_cmd import add_track_options, run_tracker, summary_lin
 from swarmrules.config import VIDEO_START_NOISE, SearchConfig
 from swarmrules.observation import detect_format, locked_folder, write_trajectory
 from swarmrules.report import assess, write_report
-from swarmrules.search import extract
 from swarmrules.search.extract import first_batch
 from swarmrules.search.memory import check_extraction
+from swarmrules.world import extract_in_world
+from swarmrules.world.infer import check_fit
 
 
 def add_parser(sub) -> None:
@@ -44,11 +48,15 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     g = add_search_options(p)
-    g.add_argument("--elitism", type=nonneg_int, default=3)
-    g.add_argument("--tournament", type=positive_int, default=3)
-    g.add_argument("--crossover", type=unit_float, default=0.5)
-    g.add_argument("--mutation", type=unit_float, default=0.3)
-    g.add_argument("--seed", type=seed_int, default=0, help="search seed (default 0)")
+    g.add_argument("--elitism", type=nonneg_int, default=3, help="best trees copied unchanged (GA)")
+    g.add_argument("--tournament", type=positive_int, default=3, help="tournament size (GA)")
+    g.add_argument(
+        "--crossover", type=unit_float, default=0.5, help="crossover probability per pair (GA)"
+    )
+    g.add_argument(
+        "--mutation", type=unit_float, default=0.3, help="mutation probability per child (GA)"
+    )
+    g.add_argument("--seed", type=seed_int, default=0, help="search seed")
     g.add_argument(
         "--start-noise",
         type=nonneg_float,
@@ -58,6 +66,12 @@ def add_parser(sub) -> None:
         "from a draw around it (default 0 for trajectory files, 0.002 for video)",
     )
     g.add_argument("--top", type=positive_int, default=5, help="alternatives to show")
+    g.add_argument(
+        "--no-sensing-fit",
+        dest="sensing_fit",
+        action="store_false",
+        help="do not fit the sensing range with the tree (keep one body length)",
+    )
     r = p.add_argument_group("report and confidence")
     r.add_argument("--no-report", action="store_true", help="no report.html or figures in -o")
     r.add_argument(
@@ -75,7 +89,7 @@ def add_parser(sub) -> None:
         help="fresh seed sets for the verdict and the fidelity, at least 2 (default 16)",
     )
     add_input_options(p)
-    add_sim_options(p, world=False)
+    add_world_options(p)
     add_track_options(p)
     p.set_defaults(run=run)
 
@@ -101,22 +115,20 @@ OUTPUT_FILES += tuple(f"{name}.png" for name in FIGURES)
 
 def run(args: argparse.Namespace) -> int:
     video = Path(args.input).is_file() and detect_format(args.input) == "video"
-    search, sim = search_config(args, video=video), sim_config(args)
+    search = search_config(args, video=video)
     if not args.output:
-        return _run(args, search, sim, video, None)
+        return _run(args, search, video, None)
     out = check_output_dir(args.output, inputs=[args.input], files=OUTPUT_FILES)
     with locked_folder(out):  # a second run into the same folder stops here, at once
-        return _run(args, search, sim, video, out)
+        return _run(args, search, video, out)
 
 
-def check_memory(traj, search: SearchConfig, sim, args: argparse.Namespace) -> None:
-    """Refuse, before the search, an extraction the memory budget cannot hold."""
-    frames = traj.frames
-    if traj.dt < sim.tick:  # it is resampled onto the tick first
-        frames = int(traj.duration / sim.tick + 1e-9) + 1
+def check_memory(obs, search: SearchConfig, args: argparse.Namespace) -> None:
+    """Refuse, before the search, an extraction the memory budget cannot hold (``obs``
+    is already on the model's ticks)."""
     check_extraction(
-        frames,
-        traj.agents,
+        obs.frames,
+        obs.agents,
         search.replicates,
         first_batch(search),
         alternatives=args.alternatives,
@@ -124,8 +136,10 @@ def check_memory(traj, search: SearchConfig, sim, args: argparse.Namespace) -> N
     )
 
 
-def _run(args, search: SearchConfig, sim, video: bool, out: Path | None) -> int:
+def _run(args, search: SearchConfig, video: bool, out: Path | None) -> int:
     tracking = None
+    if video and args.radius and args.arena and args.count:
+        check_fit(args.count, args.radius, tuple(args.arena), "m")  # before tracking
     if video:
         # a video: track it first (every frame; extract resamples onto the tick itself)
         tracked = run_tracker(args.input, track_options(args))
@@ -133,28 +147,59 @@ def _run(args, search: SearchConfig, sim, video: bool, out: Path | None) -> int:
         sys.stderr.write("\n".join(summary_lines(tracking)) + "\n")
     else:
         traj = load_trajectory(args)
-    check_memory(traj, search, sim, args)
+    given = given_world(args, traj)
     total = 1 if search.method == "exhaustive" else search.generations
     with progress_bar(total, "extract") as bar:
-        result = extract(traj, search, sim, progress=lambda *_: bar.update())
+        found = extract_in_world(
+            traj,
+            search,
+            given,
+            progress=lambda *_: bar.update(),
+            fit=args.sensing_fit,
+            check=lambda obs, _sim: check_memory(obs, search, args),
+        )
+    result, obs = found.result, found.obs
     for w in result.warnings:
         warn(w)
-    judged = assess(result, traj, alternatives=args.alternatives, seeds=args.confidence_seeds)
+    judged = assess(result, obs, alternatives=args.alternatives, seeds=args.confidence_seeds)
     record = result.to_dict(top=args.top) | {
         "input": str(args.input),
         "true_tree": traj.tree,
+        "world": found.world.to_dict(),
+        "robot": found.world.robot_settings(),
         "versions": {"swarmrules": __version__, "python": platform.python_version()},
     }
+    record["timings"] = {"infer_world": found.infer_seconds, "total": result.seconds}
     record |= judged.confidence.to_dict()
     if tracking is not None:
         record["tracking"] = tracking
     if out:
-        _write_outputs(out, traj, record, None if args.no_report else judged)
+        saved = _placed(traj, found.world)
+        _write_outputs(out, saved, record, None if args.no_report else judged)
     if args.json:
         print(json.dumps({k: v for k, v in record.items() if k != "history"}))
     else:
         _print_text(record, out)
     return 0
+
+
+def _placed(traj, world):
+    """The observation in its inferred arena (south-west corner at the origin) with its
+    world settings, so that `extract observation.npz` runs in the same world."""
+    pos = traj.positions - np.asarray(world.origin)
+    if world.boundary.value == "periodic":
+        pos = np.mod(pos, np.asarray(world.arena.value))
+    arena = tuple(world.arena.value)
+    return dataclasses.replace(traj, positions=pos, arena=arena, world=_world_settings(world))
+
+
+def _world_settings(world) -> dict:
+    """The world as a swarmrules .npz stores it, so `extract observation.npz` runs in
+    the same world (in the file's units)."""
+    out = {name: float(getattr(world, name).value) for name in ("tick", "speed", "radius")}
+    out["sensing"] = float(world.sensing.value)
+    out["boundary"] = str(world.boundary.value)
+    return out
 
 
 def _write_outputs(out: Path, traj, record: dict, judged=None) -> None:
@@ -179,6 +224,9 @@ def _print_text(record: dict, out: Path | None) -> None:
         print(f"  {alt['fitness']:9.4f}  {alt['tree']}")
     print(f"verdict:        {record['verdict']} ({record['verdict_explanation']})")
     print(f"fidelity:       {record['fidelity']['words']}")
+    print("world:")
+    for name, value, confidence, how in world_rows(record["world"]):
+        print(f"  {name:15s} {value:24s} {confidence:7s} {how}")
     if out:
         print(f"results in {out}/")
     if record.get("report"):

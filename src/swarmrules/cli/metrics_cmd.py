@@ -9,13 +9,13 @@ import sys
 
 import numpy as np
 
-from swarmrules.cli.args import positive_float
+from swarmrules.cli.args import Deprecated, positive_float
 from swarmrules.cli.common import add_input_options, load_trajectory, warn
 from swarmrules.cli.outputs import check_output_file
-from swarmrules.config import SimConfig
 from swarmrules.metrics import CHANNELS, compute_metrics
 from swarmrules.observation import atomic_write, clean
 from swarmrules.search.memory import check_trajectory
+from swarmrules.world import given_by_file, infer_world
 
 
 def add_parser(sub) -> None:
@@ -28,13 +28,35 @@ def add_parser(sub) -> None:
     p.add_argument("-o", "--output", help="write CSV here instead of stdout")
     p.add_argument("--json", action="store_true", help="print JSON {channel: [values]}")
     p.add_argument(
+        "--sensing",
+        type=positive_float,
+        help="sensing range for local density, body edge to body edge (length); default:"
+        " one body length of the inferred (or --radius) radius",
+    )
+    p.add_argument(
+        "--radius", type=positive_float, help="agent body radius (length); default: inferred"
+    )
+    p.add_argument(
         "--sensing-distance",
         type=positive_float,
-        default=SimConfig().sensing_distance,
-        help="centre distance for local density (default 1.0 m)",
+        action=Deprecated,
+        new="--sensing (edge to edge) and --radius",
     )
     add_input_options(p)
     p.set_defaults(run=run)
+
+
+def sensing_distance(args: argparse.Namespace, traj) -> float:
+    """Centre-to-centre distance of local density: --sensing plus two radii (given,
+    from the file, or inferred), or the deprecated --sensing-distance as it was."""
+    if args.sensing_distance is not None:
+        return args.sensing_distance
+    given = given_by_file(traj)
+    for name in ("radius", "sensing"):
+        if getattr(args, name) is not None:
+            given[name] = (getattr(args, name), f"--{name}")
+    world, _, _ = infer_world(traj, given)
+    return float(world.sensing.value) + 2 * float(world.radius.value)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -42,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
         check_output_file(args.output, inputs=[args.input])
     traj, warnings = clean(load_trajectory(args))
     check_trajectory(traj.frames, traj.agents, 4, "measuring this trajectory")
-    m = compute_metrics(traj.positions, sensing_distance=args.sensing_distance)
+    m = compute_metrics(traj.positions, sensing_distance=sensing_distance(args, traj))
     for w in warnings:  # after the checks: an error is the only line when there is one
         warn(w)
     if args.json:

@@ -40,12 +40,24 @@ class Evaluator:
     observed: (frames, 9) metrics of the observation; initial: (I, agents, 2) with I = 1
     (shared start) or I = k (one start per replicate); headings: (k, ticks, agents).
     max_runs: runs simulated at once (default: what the memory budget leaves, see
-    ``search.memory``); any value gives the same fitness bit for bit.
+    ``search.memory``); any value gives the same fitness bit for bit. metric_sensing: the
+    centre distance of the local-density channel (default: the config's sensing distance;
+    fixed apart from it when the sensing range is fitted).
     """
 
     def __init__(
-        self, observed, initial, headings, config: SimConfig, score="energy", max_runs=None
+        self,
+        observed,
+        initial,
+        headings,
+        config: SimConfig,
+        score="energy",
+        max_runs=None,
+        metric_sensing=None,
     ):
+        self.metric_sensing = (
+            config.sensing_distance if metric_sensing is None else float(metric_sensing)
+        )
         self.observed = observed
         self.initial = initial
         self.headings = headings
@@ -87,7 +99,7 @@ class Evaluator:
         """Metrics (runs, frames, 9) of one batch; its positions are freed on return."""
         pos = simulate(rows, init, self.headings[reps], self.config)
         return compute_metrics(
-            pos, sensing_distance=self.config.sensing_distance, period=self.config.period
+            pos, sensing_distance=self.metric_sensing, period=self.config.period
         )
 
     def _score(self, runs: np.ndarray) -> float:

@@ -23,6 +23,7 @@ from swarmrules.trees import N_ACTIONS, Tree
 
 __all__ = [
     "ExtractionResult",
+    "build_evaluator",
     "candidate_config",
     "extract",
     "initial_states",
@@ -123,16 +124,21 @@ def first_batch(search: SearchConfig) -> int:
     return search.population
 
 
-def build_evaluator(obs: Trajectory, search: SearchConfig, sim: SimConfig, rngs) -> Evaluator:
+def build_evaluator(
+    obs: Trajectory, search: SearchConfig, sim: SimConfig, rngs=None, metric_sensing=None
+) -> Evaluator:
+    """The search's evaluator; ``rngs`` default to the streams of ``search.seed``, so a
+    second evaluator (another sensing range) shares the search's starts and headings."""
     # refused now, with the estimate, if it cannot fit the memory budget
     max_runs = check_extraction(obs.frames, obs.agents, search.replicates, first_batch(search))
-    _, init_rng, head_rngs = rngs
+    _, init_rng, head_rngs = rngs or _streams(search.seed, search.replicates)
     initial = initial_states(obs, search, sim, init_rng, len(head_rngs))
     headings = np.stack([draw_headings(r, sim.ticks, sim.agents) for r in head_rngs])
-    observed = compute_metrics(
-        obs.positions, sensing_distance=sim.sensing_distance, period=sim.period
+    metric = sim.sensing_distance if metric_sensing is None else metric_sensing
+    observed = compute_metrics(obs.positions, sensing_distance=metric, period=sim.period)
+    return Evaluator(
+        observed, initial, headings, sim, search.score, max_runs=max_runs, metric_sensing=metric
     )
-    return Evaluator(observed, initial, headings, sim, score=search.score, max_runs=max_runs)
 
 
 def extract(
