@@ -16,7 +16,14 @@ from scipy.optimize import linear_sum_assignment
 from swarmrules.observation import Trajectory
 from swarmrules.video.render import frame_times, positions_at
 
-__all__ = ["TrackingScore", "align_identities", "score_tracking", "video_truth"]
+__all__ = [
+    "TrackingScore",
+    "align_identities",
+    "identity_accuracy",
+    "score_reference",
+    "score_tracking",
+    "video_truth",
+]
 
 
 @dataclass(frozen=True)
@@ -93,3 +100,37 @@ def align_identities(truth: np.ndarray, tracked: np.ndarray) -> np.ndarray:
     out = np.full_like(truth, np.nan)
     out[:, rows] = tracked[:, cols]
     return out
+
+
+def identity_accuracy(reference: np.ndarray, tracked: np.ndarray, within: float) -> float:
+    """idtracker.ai's identity accuracy: one global map from tracked to reference
+    identities (optimal assignment on the number of frames each tracked identity lies
+    within ``within`` of each reference one), then the share of all (frame, fish) pairs
+    with a reference position whose mapped identity lies within ``within`` of it.
+
+    reference: (frames, n, 2), NaN where the reference has no position; tracked:
+    (frames, m, 2), NaN where not tracked; same units."""
+    d = np.linalg.norm(reference[:, :, None, :] - tracked[:, None, :, :], axis=3)
+    hits = np.nan_to_num(d, nan=np.inf) <= within  # (frames, n, m)
+    agree = hits.sum(axis=0)
+    rows, cols = linear_sum_assignment(-agree)
+    pairs = int(np.isfinite(reference[..., 0]).sum())
+    return float(agree[rows, cols].sum() / max(pairs, 1))
+
+
+def score_reference(reference: np.ndarray, tracked: np.ndarray, within: float) -> dict:
+    """Figures of (frames, m, 2) tracked positions against a (frames, n, 2) reference
+    tracker's (NaN: no position), counting only what the reference has: the share of
+    frames with every reference position finite in which all of them have a tracked
+    position within ``within`` (per-frame optimal pairing), idtracker.ai's identity
+    accuracy, the median pairing error and the identity switches."""
+    full = np.isfinite(reference[..., 0]).all(axis=1)
+    score = score_tracking(np.nan_to_num(reference, nan=-1e9), tracked, within)
+    found = score.found[full].all(axis=1)
+    return {
+        "frames_scored": int(full.sum()),
+        "all_within": float(found.mean()) if full.any() else float("nan"),
+        "identity_accuracy": identity_accuracy(reference, tracked, within),
+        "median_error": float(np.median(score.errors)) if score.errors.size else float("nan"),
+        "switches": score.switches,
+    }
