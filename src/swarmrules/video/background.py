@@ -24,6 +24,7 @@ from scipy import ndimage
 __all__ = [
     "median_background",
     "agent_difference",
+    "frame_offsets",
     "noise_sigma",
     "choose_polarity",
     "contrast_threshold",
@@ -62,11 +63,22 @@ def reference_level(background: np.ndarray) -> float:
     return max(float(np.median(background)), 1.0)
 
 
+def frame_offsets(frames: np.ndarray, background: np.ndarray, step: int = 8) -> np.ndarray:
+    """(k,) exposure drift of (k, h, w) frames: the median of frame - background over a
+    sub-grid of every ``step``-th pixel (agents are a small minority of pixels), whole
+    grey levels. Cameras change their exposure or gain during a video; this is the shift."""
+    sub = frames[:, ::step, ::step].astype(np.int16) - background[::step, ::step].astype(np.int16)
+    return np.median(sub.reshape(sub.shape[0], -1), axis=1)
+
+
 def noise_sigma(samples: np.ndarray, background: np.ndarray) -> float:
     """Robust per-pixel noise (grey levels): 1.4826 x the median absolute deviation of
-    frame - background over at most 8 samples (agents are a small minority of pixels)."""
+    frame - background - the frame's exposure drift (``frame_offsets``), over at most 8
+    samples (agents are a small minority of pixels). Without removing the drift a camera
+    whose exposure wanders by a few levels reads as three times noisier than it is."""
     sub = samples[:: max(1, samples.shape[0] // 8)][:8]
     diff = sub.astype(np.int16) - background.astype(np.int16)
+    diff -= frame_offsets(sub, background).astype(np.int16)[:, None, None]
     return 1.4826 * float(np.median(np.abs(diff)))
 
 
@@ -122,9 +134,12 @@ def trigger_image(background: np.ndarray, t0: float, sigma: float, polarity: str
     return np.clip(np.floor(bg + margin), 0, 255).astype(np.uint8)
 
 
-def agent_mask(frame: np.ndarray, trigger: np.ndarray, polarity: str) -> np.ndarray:
-    """(h, w) uint8 0/255 mask of agent pixels of one frame."""
+def agent_mask(frame: np.ndarray, trigger: np.ndarray, polarity: str, offset: int = 0):
+    """(h, w) uint8 0/255 mask of agent pixels of one frame; ``offset``: the frame's
+    exposure drift in grey levels (``frame_offsets``), added to the trigger."""
     op = cv2.CMP_LT if polarity == "dark" else cv2.CMP_GT
+    if offset:
+        trigger = cv2.add(trigger, offset) if offset > 0 else cv2.subtract(trigger, -offset)
     return cv2.compare(frame, trigger, op)
 
 

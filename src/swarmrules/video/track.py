@@ -42,6 +42,7 @@ from swarmrules.video.detect import (
     estimate_count,
     find_blobs,
 )
+from swarmrules.video.learn import LEARN_FRAMES, Segmentation, learn_segmentation
 from swarmrules.video.link import Linker, bridge_gaps, resolve_crossings
 from swarmrules.video.split import shape_of, split_blob
 from swarmrules.video.videoio import (
@@ -136,6 +137,14 @@ class DetectionModel:
     gate: float
     static_regions: int
     shape: np.ndarray | None  # (2,) covariance eigenvalues of one agent's pixels
+    clean: float | None = None  # share of samples showing the N agents apart (count given)
+    floor: np.ndarray | None = None  # (h/8, w/8) background sub-grid, for exposure drift
+
+    def offset(self, frame: np.ndarray) -> int:
+        """The frame's exposure drift, grey levels (``background.frame_offsets``)."""
+        if self.floor is None:
+            return 0
+        return int(bgm.frame_offsets(frame[None, ::8, ::8], self.floor, 1)[0])
 
     def summary(self) -> dict:
         return {
@@ -147,6 +156,7 @@ class DetectionModel:
             "gate_px": round(self.gate, 2),
             "static_regions_removed": self.static_regions,
             "agent_shape_px": None if self.shape is None else [round(v, 2) for v in self.shape],
+            "frames_clean": None if self.clean is None else round(self.clean, 3),
         }
 
 
@@ -179,6 +189,8 @@ def learn_model(
     """The detection model from (k, h, w) uint8 samples and their (h, w) median."""
     sigma = bgm.noise_sigma(samples, background)
     surface = bgm.lighting_surface(background)
+    if opts.count and not (opts.threshold or opts.agent_area or opts.area):
+        return _learn_counted(samples, background, surface, sigma, opts, path)
     polarity, t0 = _polarity_and_threshold(samples, background, surface, sigma, opts, path)
     lo, hi = opts.area if opts.area else (MIN_BLOB, math.inf)
     lo = max(lo, MIN_BLOB)
@@ -219,6 +231,56 @@ def learn_model(
         static_regions=static,
         shape=_agent_shape(samples, trigger, polarity, blobs, area),
     )
+
+
+def _learn_counted(samples, background, surface, sigma, opts, path) -> DetectionModel:
+    """The detection model when the number of agents is known (``learn.py``): threshold,
+    area and shape consistent with the count. Agents that never moved are removed from
+    the background only when the samples show fewer agents than the count and the repair
+    makes more frames clean (a dark tank wall must not become a permanent agent)."""
+    polarity, top = _polarity_and_threshold(samples, background, surface, sigma, opts, path)
+    floor = max(5.0 * sigma, bgm.MIN_LEVEL)
+    few = samples[:: max(1, samples.shape[0] // LEARN_FRAMES)][:LEARN_FRAMES]
+
+    def learn(bg: np.ndarray) -> Segmentation:
+        # the frame's drift, in the relative units of agent_difference
+        drift = _signed(bgm.frame_offsets(few, bg), polarity)[:, None, None]
+        scale = bgm.reference_level(bg) / np.maximum(bg.astype(np.float32), 1.0)
+        diff = bgm.agent_difference(few, bg, polarity) - drift * scale
+        return learn_segmentation(diff, opts.count, floor, 2.0 * top)
+
+    seg, static, bg = learn(background), 0, background
+    if opts.background == "auto" and math.isfinite(seg.area) and seg.clean < 0.5:
+        limit = opts.count * seg.area * 1.5
+        fixed, regions, _ = bgm.repair_static(
+            background, surface, polarity, seg.threshold, seg.area, limit
+        )
+        if regions:
+            again = learn(fixed)
+            if again.clean > seg.clean:
+                seg, static, bg = again, regions, fixed
+    if not math.isfinite(seg.area):
+        raise _no_agents(path, f"no frame shows {opts.count} {polarity} blobs")
+    return DetectionModel(
+        polarity=polarity,
+        threshold=seg.threshold,
+        noise=sigma,
+        trigger=bgm.trigger_image(bg, seg.threshold, sigma, polarity),
+        agent_area=seg.area,
+        min_area=max(MIN_BLOB, 0.3 * seg.area),
+        max_area=math.inf,
+        count=opts.count,
+        gate=opts.gate or max(seg.length, 3.0),
+        static_regions=static,
+        shape=seg.shape,
+        clean=seg.clean,
+        floor=bg[::8, ::8].copy(),
+    )
+
+
+def _signed(offsets: np.ndarray, polarity: str) -> np.ndarray:
+    """Exposure drift as an agent difference: a brighter frame looks less dark."""
+    return -offsets if polarity == "dark" else offsets
 
 
 def _polarity_and_threshold(samples, background, surface, sigma, opts, path):
@@ -386,7 +448,7 @@ def track_video(
     linker = Linker(model.count, model.gate)
     tracked = []
     for f, frame in enumerate(iter_gray_frames(path, rows, cols)):
-        mask = bgm.agent_mask(frame, model.trigger, model.polarity)
+        mask = bgm.agent_mask(frame, model.trigger, model.polarity, model.offset(frame))
         tracked.append(linker.update(*frame_positions(mask, model, linker.predict())))
         if progress and f % 50 == 49:
             progress(f + 1, frames)

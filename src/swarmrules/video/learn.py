@@ -1,0 +1,116 @@
+"""Learning the segmentation of a video from the number of agents it shows (``--count``).
+
+With the count N known, the video says which threshold is right: the one at which the
+sample frames most often read as exactly N agents. For each candidate threshold (from
+the noise floor up to twice the agents' contrast) the blobs of a few samples are
+measured; the agent area is first the median of the N largest blobs of frames where they
+are alike, then the median of the lone agents of the *clean* frames: those whose blobs
+of at least 0.4 agents each hold a whole number of agents (within 0.35), N in all, with
+nothing else over a quarter of an agent (no piece cut off, no speck passing for an
+animal, touching pairs allowed). Low thresholds merge neighbours and shadows, high ones
+cut bodies into pieces; the threshold kept is the middle of the run of thresholds with
+the most clean frames. Body area and shape are then measured on the clean frames only, so neither specks nor touching pairs enter them.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from swarmrules.video.detect import MIN_BLOB, blob_pixels, find_blobs
+from swarmrules.video.split import shape_of
+
+__all__ = ["Segmentation", "clean_frames", "learn_segmentation"]
+
+CANDIDATES = 10  # thresholds tried
+LEARN_FRAMES = 16  # samples measured per threshold
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    """threshold: grey levels (relative contrast, see ``background``); area: pixels of
+    one agent; shape: (2,) covariance eigenvalues of one agent's pixels (major, minor);
+    clean: share of the samples that show exactly the N agents apart."""
+
+    threshold: float
+    area: float
+    shape: np.ndarray | None
+    clean: float
+
+    @property
+    def length(self) -> float:
+        """Body length, pixels: a rod of length L has variance L^2 / 12 along itself."""
+        if self.shape is None:
+            return 2.0 * math.sqrt(self.area / math.pi)
+        return math.sqrt(12.0 * float(self.shape[0]))
+
+
+def clean_frames(areas: list[np.ndarray], count: int) -> tuple[np.ndarray, float]:
+    """((k,) bool clean frames, agent area) from each frame's blob areas (see module doc);
+    the area is NaN when no frame has ``count`` blobs."""
+    tops = [np.sort(a)[::-1] for a in areas]
+    apart = [t[:count] for t in tops if t.size >= count and t[0] <= 1.6 * t[count - 1]]
+    if not apart:
+        return np.zeros(len(areas), dtype=bool), math.nan
+    area = float(np.median(np.concatenate(apart)))
+    for _ in range(2):  # the area of the clean frames' lone agents only
+        clean = np.array([_consistent(t, area, count) for t in tops])
+        lone = [t[np.abs(t / area - 1.0) < 0.35] for t, c in zip(tops, clean, strict=True) if c]
+        if not lone:
+            break
+        area = float(np.median(np.concatenate(lone)))
+    return clean, area
+
+
+def _consistent(areas: np.ndarray, area: float, count: int) -> bool:
+    """Whether blob areas (descending) read as exactly ``count`` agents of ``area``: the
+    blobs of at least 0.4 agents hold a whole number of agents each (within 0.35), add
+    up to ``count``, and every other blob is under a quarter of an agent."""
+    ratio = areas / area
+    big = ratio[ratio >= 0.4]
+    if big.size == 0 or (ratio < 0.4).any() and ratio[ratio < 0.4].max() >= 0.25:
+        return False
+    whole = np.maximum(np.rint(big), 1)
+    return int(whole.sum()) == count and bool((np.abs(big - whole) < 0.35).all())
+
+
+def _plateau_middle(scores: list[float], slack: float) -> int:
+    """Index of the middle of the run of thresholds scoring within ``slack`` of the best
+    (the first such run; slack: a frame and a half, as one sample more or less is chance): the threshold farthest from cutting bodies into pieces on one side
+    and from merging neighbours and shadows on the other."""
+    best = max(scores)
+    first = scores.index(best)
+    lo = hi = first
+    while lo > 0 and scores[lo - 1] >= best - slack:
+        lo -= 1
+    while hi + 1 < len(scores) and scores[hi + 1] >= best - slack:
+        hi += 1
+    return (lo + hi) // 2
+
+
+def learn_segmentation(diff: np.ndarray, count: int, floor: float, top: float) -> Segmentation:
+    """The segmentation of (k, h, w) float32 agent differences (drift removed, positive
+    where a pixel looks like an agent) of sample frames showing ``count`` agents;
+    thresholds from ``floor`` (noise) to ``top`` (the agents' contrast) are tried."""
+    diff = diff[:: max(1, diff.shape[0] // LEARN_FRAMES)][:LEARN_FRAMES]
+    tried = []
+    for t in np.geomspace(floor, max(top, 1.01 * floor), CANDIDATES):
+        masks = [cv2.compare(d, float(t), cv2.CMP_GT) for d in diff]
+        blobs = [find_blobs(m, MIN_BLOB) for m in masks]
+        clean, area = clean_frames([b.areas for b in blobs], count)
+        tried.append((float(clean.mean()), float(t), area, clean, blobs, masks))
+    score, t0, area, clean, blobs, masks = tried[
+        _plateau_middle([r[0] for r in tried], 1.5 / diff.shape[0])
+    ]
+    if not math.isfinite(area):
+        return Segmentation(t0, math.nan, None, 0.0)
+    found = []
+    for keep, b, m in zip(clean, blobs, masks, strict=True):
+        if keep:
+            for j in np.flatnonzero(np.abs(b.areas / area - 1.0) < 0.35):
+                found.append(shape_of(blob_pixels(b.contours[j], m)))
+    shape = np.median(np.stack(found), axis=0) if found else None
+    return Segmentation(t0, area, shape, score)
