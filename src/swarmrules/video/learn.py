@@ -9,7 +9,8 @@ of at least 0.4 agents each hold a whole number of agents (within 0.35), N in al
 nothing else over a quarter of an agent (no piece cut off, no speck passing for an
 animal, touching pairs allowed). Low thresholds merge neighbours and shadows, high ones
 cut bodies into pieces; the threshold kept is the middle of the run of thresholds with
-the most clean frames. Body area and shape are then measured on the clean frames only, so neither specks nor touching pairs enter them.
+the most clean frames. Body area and shape are then measured on the clean frames only,
+so neither specks nor touching pairs enter them.
 """
 
 from __future__ import annotations
@@ -79,8 +80,8 @@ def _consistent(areas: np.ndarray, area: float, count: int) -> bool:
 
 def _plateau_middle(scores: list[float], slack: float) -> int:
     """Index of the middle of the run of thresholds scoring within ``slack`` of the best
-    (the first such run; slack: a frame and a half, as one sample more or less is chance): the threshold farthest from cutting bodies into pieces on one side
-    and from merging neighbours and shadows on the other."""
+    (the first such run; one sample more or less is chance): the threshold farthest
+    from cutting bodies into pieces on one side and from merging neighbours on the other."""
     best = max(scores)
     first = scores.index(best)
     lo = hi = first
