@@ -64,6 +64,8 @@ class Linker:
         self.seen = np.zeros(self.n, dtype=bool)
         self.frame = 0
         self.tangles: list[tuple[int, np.ndarray]] = []
+        self.owner = np.zeros(0, dtype=np.int64)  # identity of each latest detection
+        self.jumped = np.zeros(self.n, dtype=bool)  # identities re-acquired in it
 
     def predict(self) -> np.ndarray:
         """(n, 2) where each identity should be in the next frame (NaN: never seen)."""
@@ -79,6 +81,7 @@ class Linker:
         det = np.asarray(detections, dtype=np.float64).reshape(-1, 2)
         groups = np.full(det.shape[0], -1) if groups is None else np.asarray(groups)
         owner = np.full(det.shape[0], -1)
+        self.jumped = np.zeros(self.n, dtype=bool)
         out = np.full((self.n, 2), np.nan)
         free_det = np.ones(det.shape[0], dtype=bool)
         free_id = self.seen.copy()
@@ -104,6 +107,9 @@ class Linker:
         lost = free_id & self.seen
         self.missing[lost] += 1
         self._record_tangles(groups, owner)
+        self.owner = owner
+        if new_ids.size:
+            self.owner[pick] = new_ids
         self.frame += 1
         return out
 
@@ -119,6 +125,7 @@ class Linker:
             return
         if reacquired:
             self.vel[ids] = 0.0  # a jump is not a velocity
+            self.jumped[ids] = True
         else:
             steps = (self.missing[ids] + 1)[:, None]
             self.vel[ids] = (pos - self.last[ids]) / steps

@@ -42,6 +42,8 @@ from swarmrules.video.detect import (
     estimate_count,
     find_blobs,
 )
+from swarmrules.video.appearance import FEATURES, describe
+from swarmrules.video.identity import IdentityResult, assign_identities, headings
 from swarmrules.video.learn import LEARN_FRAMES, Segmentation, learn_segmentation
 from swarmrules.video.link import Linker, bridge_gaps, resolve_crossings
 from swarmrules.video.split import shape_of, split_blob
@@ -138,11 +140,19 @@ class DetectionModel:
     static_regions: int
     shape: np.ndarray | None  # (2,) covariance eigenvalues of one agent's pixels
     clean: float | None = None  # share of samples showing the N agents apart (count given)
-    floor: np.ndarray | None = None  # (h/8, w/8) background sub-grid, for exposure drift
+    floor: np.ndarray | None = None  # (h/8, w/8) background sub-grid
+    drift: bool = False  # whether exposure drift is followed (count given)
+
+    @property
+    def body_length(self) -> float:
+        """Pixels: a rod of length L has variance L^2 / 12 along itself."""
+        if self.shape is None:
+            return 2.0 * math.sqrt(self.agent_area / math.pi)
+        return math.sqrt(12.0 * float(self.shape[0]))
 
     def offset(self, frame: np.ndarray) -> int:
         """The frame's exposure drift, grey levels (``background.frame_offsets``)."""
-        if self.floor is None:
+        if not self.drift:
             return 0
         return int(bgm.frame_offsets(frame[None, ::8, ::8], self.floor, 1)[0])
 
@@ -173,6 +183,8 @@ class TrackResult:
     model: DetectionModel
     summary: dict
     warnings: list[str] = field(default_factory=list)
+    headings: np.ndarray | None = None  # (frames, n) radians in the image (NaN: unknown)
+    identities: IdentityResult | None = None  # fragments and the appearance model
 
 
 def _json_num(v: float):
@@ -275,6 +287,7 @@ def _learn_counted(samples, background, surface, sigma, opts, path) -> Detection
         shape=seg.shape,
         clean=seg.clean,
         floor=bg[::8, ::8].copy(),
+        drift=True,
     )
 
 
@@ -368,16 +381,18 @@ def hidden_agents(blobs, counts: np.ndarray, pred: np.ndarray, model: DetectionM
 
 def frame_positions(
     mask: np.ndarray, model: DetectionModel, pred: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """(d, 2) agent positions (ROI pixels) in one frame's (h, w) agent mask, and (d,) the
-    blob of each position split from agents overlapping one another (-1: a clear one).
+) -> tuple[np.ndarray, np.ndarray, list]:
+    """(d, 2) agent positions (ROI pixels) in one frame's (h, w) agent mask, (d,) the
+    blob of each position split from agents overlapping one another (-1: a clear one),
+    and the contours of the lone agents, which are the first positions.
 
     pred: (n, 2) positions the linker expects (NaN rows: identities not seen yet)."""
     blobs = find_blobs(mask, model.min_area, model.max_area)
     pred = pred[np.isfinite(pred[:, 0])]
     counts = agent_counts(blobs.areas, model.agent_area, model.count)
     counts = hidden_agents(blobs, counts, pred, model)
-    parts = [blobs.centroids[counts <= 1]]
+    single = counts <= 1
+    parts = [blobs.centroids[single]]
     groups = [np.full(len(parts[0]), -1)]
     for j in np.flatnonzero(counts > 1):
         contour, k = blobs.contours[j], int(counts[j])
@@ -385,7 +400,8 @@ def frame_positions(
         centres = split_blob(blob_pixels(contour, mask), k, priors, model.shape)
         parts.append(centres)
         groups.append(np.where(_overlapping(centres, blobs.areas[j], model), j, -1))
-    return np.concatenate(parts), np.concatenate(groups)
+    lone = [c for c, one in zip(blobs.contours, single, strict=True) if one]
+    return np.concatenate(parts), np.concatenate(groups), lone
 
 
 def _overlapping(centres: np.ndarray, area: float, model: DetectionModel) -> np.ndarray:
@@ -446,24 +462,96 @@ def track_video(
     learnt = time.perf_counter()
 
     linker = Linker(model.count, model.gate)
+    looks = _Looks(model, frames) if model.drift else None
     tracked = []
     for f, frame in enumerate(iter_gray_frames(path, rows, cols)):
         mask = bgm.agent_mask(frame, model.trigger, model.polarity, model.offset(frame))
-        tracked.append(linker.update(*frame_positions(mask, model, linker.predict())))
+        det, groups, lone = frame_positions(mask, model, linker.predict())
+        tracked.append(linker.update(det, groups))
+        if looks is not None:
+            looks.add(f, frame, lone, linker)
         if progress and f % 50 == 49:
             progress(f + 1, frames)
     if len(tracked) < 2:
         raise InputError(f"cannot read {path}: the frames could not be decoded a second time")
-    pixels = np.stack(tracked) + np.array([cols.start, rows.start], dtype=np.float64)
-    pixels, crossings = resolve_crossings(pixels, linker.tangles)
+    pixels = np.stack(tracked)
+    ids = None
+    if looks is not None:
+        lone, jumped, feats, axis = looks.arrays(len(tracked))
+        ids = assign_identities(pixels, lone, jumped, feats, 1.5 * model.gate)
+    if ids is not None and ids.used:
+        pixels, crossings = ids.positions, (0, 0)
+        axis = _reorder(axis, ids.order)
+    else:
+        pixels, crossings = resolve_crossings(pixels, linker.tangles)
+        axis = None if ids is None else axis  # the tracks keep the linker's order
+    heading = None
+    if axis is not None:
+        heading = headings(axis, pixels, 0.02 * model.gate)
+    pixels = pixels + np.array([cols.start, rows.start], dtype=np.float64)
     elapsed = time.perf_counter() - start
     timing = (elapsed, learnt - start)
-    return _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings)
+    extra = (ids, heading)
+    return _result(
+        path, pixels, fps, cal, model, record, opts, warnings, timing, crossings, extra
+    )
 
 
-def _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings):
+def _reorder(values: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """(frames, n) values of linker tracks -> of final identities (NaN: none)."""
+    rows = np.arange(order.shape[0])[:, None]
+    out = values[rows, np.maximum(order, 0)]
+    return np.where(order >= 0, out, np.nan)
+
+
+class _Looks:
+    """Per frame and linker track: lone or not, re-acquired or not, the appearance
+    features and the body axis of lone agents (``appearance.describe``)."""
+
+    def __init__(self, model: DetectionModel, frames: int) -> None:
+        self.model, n = model, model.count
+        size = frames + 8  # the header's count may be a little short
+        self.lone = np.zeros((size, n), dtype=bool)
+        self.jumped = np.zeros((size, n), dtype=bool)
+        self.feats = np.full((size, n, FEATURES), np.nan, dtype=np.float32)
+        self.axis = np.full((size, n), np.nan)
+        self.length = model.body_length
+
+    def add(self, f: int, frame: np.ndarray, lone: list, linker: Linker) -> None:
+        if f >= self.lone.shape[0]:
+            self._grow()
+        self.jumped[f] = linker.jumped
+        floor = self.model.floor
+        for d, contour in enumerate(lone):
+            ident = linker.owner[d]
+            if ident < 0:
+                continue
+            x, y = contour[0, 0]
+            level = float(floor[min(y // 8, floor.shape[0] - 1), min(x // 8, floor.shape[1] - 1)])
+            feat, theta = describe(frame, contour, self.length, level, self.model.polarity)
+            self.feats[f, ident], self.axis[f, ident] = feat, theta
+            self.lone[f, ident] = True
+
+    def _grow(self) -> None:
+        grow = self.lone.shape[0]
+        self.lone = np.concatenate([self.lone, np.zeros_like(self.lone[:grow])])
+        self.jumped = np.concatenate([self.jumped, np.zeros_like(self.jumped[:grow])])
+        self.feats = np.concatenate([self.feats, np.full_like(self.feats[:grow], np.nan)])
+        self.axis = np.concatenate([self.axis, np.full_like(self.axis[:grow], np.nan)])
+
+    def arrays(self, frames: int):
+        return (
+            self.lone[:frames],
+            self.jumped[:frames],
+            self.feats[:frames],
+            self.axis[:frames],
+        )
+
+
+def _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings, extra):
     """Bridge the gaps, convert to metres, summarise: the TrackResult."""
     elapsed, first_s = timing
+    ids, heading = extra
     detected = np.isfinite(pixels[..., 0])
     bridged, runs, filled = bridge_gaps(pixels, opts.max_gap)
     never = int((~detected.any(axis=0)).sum())
@@ -489,6 +577,8 @@ def _result(path, pixels, fps, cal, model, record, opts, warnings, timing, cross
         "frames_per_second": round(pixels.shape[0] / max(elapsed, 1e-9), 1),
         "warnings": list(warnings),
     }
+    if ids is not None:
+        summary |= ids.summary() | {"fragment_identities": ids.fragment_table()}
     tree, seed = record.get("tree"), record.get("seed")
     traj = Trajectory(
         positions=cal.to_metres(bridged),
@@ -503,4 +593,4 @@ def _result(path, pixels, fps, cal, model, record, opts, warnings, timing, cross
         traj = resample(traj, opts.tick)
     summary["output_frames"] = traj.frames
     summary["output_dt"] = traj.dt
-    return TrackResult(traj, pixels, detected, cal, model, summary, warnings)
+    return TrackResult(traj, pixels, detected, cal, model, summary, warnings, heading, ids)
