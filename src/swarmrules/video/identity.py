@@ -256,7 +256,7 @@ def assign_identities(
     for f in frags:
         if f.identity >= 0:
             order[f.start : f.stop, f.identity] = f.track
-    _fill_crossings(order, tracks, lone, reach)
+    _fill_crossings(order, tracks, frags, reach)
     pos = np.full_like(tracks, np.nan)
     rows, ids = np.nonzero(order >= 0)
     pos[rows, ids] = tracks[rows, order[rows, ids]]
@@ -312,11 +312,16 @@ def _carried(frags, track_frags: list[int], i: int) -> list[int]:
     return [frags[j].identity for j in near if frags[j].identity >= 0]
 
 
-def _fill_crossings(order: np.ndarray, tracks: np.ndarray, lone: np.ndarray, reach: float):
-    """Hand the positions outside fragments to the identities missing there, in place."""
+def _fill_crossings(order, tracks, frags, reach: float) -> None:
+    """Hand the positions outside fragments to the identities missing there, in place:
+    first along the linker's track where the fragments on both sides of the stretch
+    (or the one side there is) carry one identity, then by optimal pairing with the
+    straight path between each identity's sightings, within ``reach`` pixels (or at any
+    distance when as many identities are missing as animals are left over)."""
     frames, n = order.shape
-    pos = np.full((frames, n, 2), np.nan)
+    _carry_along_tracks(order, tracks, frags)
     rows, ids = np.nonzero(order >= 0)
+    pos = np.full((frames, n, 2), np.nan)
     pos[rows, ids] = tracks[rows, order[rows, ids]]
     path = np.full_like(pos, np.nan)
     t = np.arange(frames)
@@ -327,15 +332,38 @@ def _fill_crossings(order: np.ndarray, tracks: np.ndarray, lone: np.ndarray, rea
                 path[:, k, c] = np.interp(t, seen, pos[seen, k, c])
     used = np.zeros((frames, n), dtype=bool)
     used[rows, order[rows, ids]] = True
-    for f in range(frames):
+    for f in np.flatnonzero((order < 0).any(axis=1)):
         dets = np.flatnonzero(~used[f] & np.isfinite(tracks[f, :, 0]))
         want = np.flatnonzero((order[f] < 0) & np.isfinite(path[f, :, 0]))
         if dets.size == 0 or want.size == 0:
             continue
-        d = np.linalg.norm(path[f, want, None] - tracks[f, None, dets], axis=2)
+        d = np.linalg.norm(path[f][want][:, None] - tracks[f][dets][None], axis=2)
         r, c = linear_sum_assignment(d)
-        ok = d[r, c] <= reach
+        # beyond reach only when every missing identity meets one left-over animal
+        ok = (d[r, c] <= reach) | (want.size == dets.size)
         order[f, want[r[ok]]] = dets[c[ok]]
+
+
+def _carry_along_tracks(order: np.ndarray, tracks: np.ndarray, frags) -> None:
+    """Identities carried by the linker's tracks through the stretches between their
+    fragments, where both ends agree (or only one end exists), in place."""
+    frames = order.shape[0]
+    by_track: dict[int, list] = {}
+    for f in frags:
+        if f.identity >= 0:
+            by_track.setdefault(f.track, []).append(f)
+    for j, own in by_track.items():
+        own.sort(key=lambda f: f.start)
+        ends = [(0, None)] + [(f.stop, f.identity) for f in own]
+        starts = [(f.start, f.identity) for f in own] + [(frames, None)]
+        for (a, before), (b, after) in zip(ends, starts, strict=True):
+            k = before if after is None or before == after else (after if before is None else None)
+            if k is None or b <= a:
+                continue
+            span = np.arange(a, b)
+            span = span[(order[span, k] < 0) & np.isfinite(tracks[span, j, 0])]
+            span = span[~(order[span] == j).any(axis=1)]
+            order[span, k] = j
 
 
 def headings(axis: np.ndarray, positions: np.ndarray, min_speed: float) -> np.ndarray:

@@ -32,6 +32,7 @@ import numpy as np
 from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory, resample
 from swarmrules.video import background as bgm
+from swarmrules.video.appearance import FEATURES, describe
 from swarmrules.video.calibration import Calibration, calibrate, roi_slices
 from swarmrules.video.detect import (
     COMPACT,
@@ -42,7 +43,6 @@ from swarmrules.video.detect import (
     estimate_count,
     find_blobs,
 )
-from swarmrules.video.appearance import FEATURES, describe
 from swarmrules.video.identity import IdentityResult, assign_identities, headings
 from swarmrules.video.learn import LEARN_FRAMES, Segmentation, learn_segmentation
 from swarmrules.video.link import Linker, bridge_gaps, resolve_crossings
@@ -492,9 +492,7 @@ def track_video(
     elapsed = time.perf_counter() - start
     timing = (elapsed, learnt - start)
     extra = (ids, heading)
-    return _result(
-        path, pixels, fps, cal, model, record, opts, warnings, timing, crossings, extra
-    )
+    return _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings, extra)
 
 
 def _reorder(values: np.ndarray, order: np.ndarray) -> np.ndarray:
