@@ -158,7 +158,8 @@ def _train(frags, core, feats) -> tuple[object, float]:
     y = np.concatenate([np.full(c, k) for k, c in enumerate(cut)])
     model = _fit(x, y)
     xt = np.concatenate([p[c:] for p, c in zip(parts, cut, strict=True)])
-    yt = np.concatenate([np.full(len(p) - c, k) for k, (p, c) in enumerate(zip(parts, cut))])
+    pairs = enumerate(zip(parts, cut, strict=True))
+    yt = np.concatenate([np.full(len(p) - c, k) for k, (p, c) in pairs])
     accuracy = float((model.predict(xt) == yt).mean())
     return model, accuracy
 
@@ -220,7 +221,7 @@ def _clashes(frags, label: dict, new: dict) -> bool:
 
 
 def _training_set(frags, label, feats, n):
-    xs, ys = [[] for _ in range(n)], [[] for _ in range(n)]
+    xs: list[list[np.ndarray]] = [[] for _ in range(n)]
     for i, k in label.items():
         xs[k].append(_frames_of(frags[i], feats))
     x, y = [], []
