@@ -86,9 +86,9 @@ class IdentityResult:
         """One row per fragment: identity, first and last frame, confidence."""
         return [
             {
-                "identity": f.identity,
-                "first": f.start,
-                "last": f.stop - 1,
+                "identity": int(f.identity),
+                "first": int(f.start),
+                "last": int(f.stop - 1),
                 "confidence": None if not np.isfinite(f.confidence) else round(f.confidence, 4),
             }
             for f in self.fragments

@@ -8,9 +8,9 @@ are alike, then the median of the lone agents of the *clean* frames: those whose
 of at least 0.4 agents each hold a whole number of agents (within 0.35), N in all, with
 nothing else over a quarter of an agent (no piece cut off, no speck passing for an
 animal, touching pairs allowed). Low thresholds merge neighbours and shadows, high ones
-cut bodies into pieces; the threshold kept is the middle of the run of thresholds with
-the most clean frames. Body area and shape are then measured on the clean frames only,
-so neither specks nor touching pairs enter them.
+cut bodies into pieces; the threshold kept is the geometric middle of the run of
+thresholds with the most clean frames. Body area and shape are then measured on the
+clean frames only, so neither specks nor touching pairs enter them.
 """
 
 from __future__ import annotations
@@ -78,18 +78,25 @@ def _consistent(areas: np.ndarray, area: float, count: int) -> bool:
     return int(whole.sum()) == count and bool((np.abs(big - whole) < 0.35).all())
 
 
-def _plateau_middle(scores: list[float], slack: float) -> int:
-    """Index of the middle of the run of thresholds scoring within ``slack`` of the best
-    (the first such run; one sample more or less is chance): the threshold farthest
-    from cutting bodies into pieces on one side and from merging neighbours on the other."""
+def _plateau(scores: list[float], slack: float) -> tuple[int, int]:
+    """(first, last) index of the run of thresholds scoring within ``slack`` of the best
+    (the first such run; one sample more or less is chance): between cutting bodies into
+    pieces on one side and merging neighbours on the other."""
     best = max(scores)
-    first = scores.index(best)
-    lo = hi = first
+    lo = hi = scores.index(best)
     while lo > 0 and scores[lo - 1] >= best - slack:
         lo -= 1
     while hi + 1 < len(scores) and scores[hi + 1] >= best - slack:
         hi += 1
-    return (lo + hi) // 2
+    return lo, hi
+
+
+def _measure(diff: np.ndarray, t: float, count: int):
+    """(share of clean frames, agent area, clean flags, blobs, masks) at threshold t."""
+    masks = [cv2.compare(d, float(t), cv2.CMP_GT) for d in diff]
+    blobs = [find_blobs(m, MIN_BLOB) for m in masks]
+    clean, area = clean_frames([b.areas for b in blobs], count)
+    return float(clean.mean()), area, clean, blobs, masks
 
 
 def learn_segmentation(diff: np.ndarray, count: int, floor: float, top: float) -> Segmentation:
@@ -97,15 +104,13 @@ def learn_segmentation(diff: np.ndarray, count: int, floor: float, top: float) -
     where a pixel looks like an agent) of sample frames showing ``count`` agents;
     thresholds from ``floor`` (noise) to ``top`` (the agents' contrast) are tried."""
     diff = diff[:: max(1, diff.shape[0] // LEARN_FRAMES)][:LEARN_FRAMES]
-    tried = []
-    for t in np.geomspace(floor, max(top, 1.01 * floor), CANDIDATES):
-        masks = [cv2.compare(d, float(t), cv2.CMP_GT) for d in diff]
-        blobs = [find_blobs(m, MIN_BLOB) for m in masks]
-        clean, area = clean_frames([b.areas for b in blobs], count)
-        tried.append((float(clean.mean()), float(t), area, clean, blobs, masks))
-    score, t0, area, clean, blobs, masks = tried[
-        _plateau_middle([r[0] for r in tried], 1.5 / diff.shape[0])
-    ]
+    thresholds = np.geomspace(floor, max(top, 1.01 * floor), CANDIDATES)
+    scores = [_measure(diff, t, count)[0] for t in thresholds]
+    lo, hi = _plateau(scores, 1.5 / diff.shape[0])
+    # the plateau's geometric middle as a value, not one of the candidates: the choice
+    # then does not hang on where the grid of candidates happens to fall
+    t0 = float(math.sqrt(thresholds[lo] * thresholds[hi]))
+    score, area, clean, blobs, masks = _measure(diff, t0, count)
     if not math.isfinite(area):
         return Segmentation(t0, math.nan, None, 0.0)
     found = []

@@ -50,6 +50,7 @@ from swarmrules.video.split import shape_of, split_blob
 from swarmrules.video.videoio import (
     check_video_file,
     iter_gray_frames,
+    luma_works,
     open_capture,
     read_samples,
     read_sidecar,
@@ -154,7 +155,8 @@ class DetectionModel:
         """The frame's exposure drift, grey levels (``background.frame_offsets``)."""
         if not self.drift:
             return 0
-        return int(bgm.frame_offsets(frame[None, ::8, ::8], self.floor, 1)[0])
+        # every 16th pixel: about 4,000 of a megapixel frame, plenty for a median
+        return int(bgm.frame_offsets(frame[None, ::16, ::16], self.floor[::2, ::2], 1)[0])
 
     def summary(self) -> dict:
         return {
@@ -416,7 +418,9 @@ def _overlapping(centres: np.ndarray, area: float, model: DetectionModel) -> np.
     return gap.min(axis=1) < OVERLAP * 2.0 * math.sqrt(model.agent_area / math.pi)
 
 
-def _first_pass(path: Path, opts: TrackOptions) -> tuple[np.ndarray, int, float, list[str]]:
+def _first_pass(
+    path: Path, opts: TrackOptions, luma: bool
+) -> tuple[np.ndarray, int, float, list[str]]:
     """(samples, frames, fps, warnings) with the frame rate settled."""
     warnings: list[str] = []
     probe, _ = open_capture(path)
@@ -424,7 +428,7 @@ def _first_pass(path: Path, opts: TrackOptions) -> tuple[np.ndarray, int, float,
     probe.release()
     per_frame = max(size[0] * size[1], 1)
     max_samples = int(min(opts.max_samples, max(8, SAMPLE_BYTES // per_frame)))
-    samples, frames, file_fps, announced = read_samples(path, max_samples)
+    samples, frames, file_fps, announced = read_samples(path, max_samples, luma)
     if frames < 2:
         raise InputError(f"{path} has only {frames} frame; tracking needs at least 2")
     if announced > 0 and frames < 0.9 * announced:
@@ -450,7 +454,8 @@ def track_video(
     start = time.perf_counter()
     path = check_video_file(path)
     sidecar, record = read_sidecar(path)
-    samples, frames, fps, warnings = _first_pass(path, opts)
+    luma = luma_works(path)
+    samples, frames, fps, warnings = _first_pass(path, opts, luma)
     full_bg = bgm.median_background(samples)
     cal, cal_warnings = calibrate(
         full_bg.shape, full_bg, roi=opts.roi, arena=opts.arena, scale=opts.scale, sidecar=sidecar
@@ -464,7 +469,7 @@ def track_video(
     linker = Linker(model.count, model.gate)
     looks = _Looks(model, frames) if model.drift else None
     tracked = []
-    for f, frame in enumerate(iter_gray_frames(path, rows, cols)):
+    for f, frame in enumerate(iter_gray_frames(path, rows, cols, luma)):
         mask = bgm.agent_mask(frame, model.trigger, model.polarity, model.offset(frame))
         det, groups, lone = frame_positions(mask, model, linker.predict())
         tracked.append(linker.update(det, groups))

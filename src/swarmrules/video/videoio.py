@@ -27,6 +27,7 @@ __all__ = [
     "FOURCC_BY_SUFFIX",
     "check_video_file",
     "open_capture",
+    "luma_works",
     "read_samples",
     "iter_gray_frames",
     "open_writer",
@@ -59,11 +60,15 @@ def check_video_file(path: str | os.PathLike[str]) -> Path:
     return path
 
 
-def open_capture(path: Path) -> tuple[cv2.VideoCapture, float]:
-    """An opened capture and its frame rate (NaN when the file does not say)."""
+def open_capture(path: Path, luma: bool = False) -> tuple[cv2.VideoCapture, float]:
+    """An opened capture and its frame rate (NaN when the file does not say).
+
+    luma: return the decoder's luma plane as the grey frame, skipping the conversion to
+    BGR and back (about 40% of the decoding time); only where ``luma_works`` says so."""
     # FFmpeg reads every common container; OpenCV's fallback AVI reader prints parse
     # errors of damaged files on stderr, so it is used only without FFmpeg.
-    cap = cv2.VideoCapture(str(path), _BACKEND)
+    params = [cv2.CAP_PROP_CONVERT_RGB, 0] if luma else []
+    cap = cv2.VideoCapture(str(path), _BACKEND, params)
     if not cap.isOpened():
         cap.release()
         raise InputError(f"cannot read {path}: not a video OpenCV can decode (corrupt?)")
@@ -71,6 +76,34 @@ def open_capture(path: Path) -> tuple[cv2.VideoCapture, float]:
     if not (math.isfinite(fps) and 0.0 < fps < 1e5):
         fps = math.nan
     return cap, fps
+
+
+def luma_works(path: Path) -> bool:
+    """Whether the raw decoded frames of ``path`` are its luma plane: a (h, w) uint8 image
+    that is a linear function of the BGR frame's grey (correlation > 0.995 on the first
+    frame). Planar YUV codecs (MPEG-4, H.264, MJPEG) pass; packed RGB ones do not."""
+    if _BACKEND != cv2.CAP_FFMPEG:
+        return False
+    caps = []
+    try:
+        frames = []
+        for luma in (False, True):
+            cap, _ = open_capture(path, luma)
+            caps.append(cap)
+            ok, frame = cap.read()
+            if not ok or frame is None:
+                return False
+            frames.append(frame)
+        grey, raw = _gray(frames[0]), frames[1]
+        if raw.ndim != 2 or raw.shape != grey.shape or raw.dtype != np.uint8:
+            return False
+        a, b = grey.astype(np.float64).ravel(), raw.astype(np.float64).ravel()
+        if a.std() < 1.0 or b.std() < 1.0:
+            return False
+        return float(np.corrcoef(a, b)[0, 1]) > 0.995
+    finally:
+        for cap in caps:
+            cap.release()
 
 
 def _gray(frame: np.ndarray) -> np.ndarray:
@@ -81,7 +114,9 @@ def _gray(frame: np.ndarray) -> np.ndarray:
     return cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
 
 
-def read_samples(path: Path, max_samples: int) -> tuple[np.ndarray, int, float, int]:
+def read_samples(
+    path: Path, max_samples: int, luma: bool = False
+) -> tuple[np.ndarray, int, float, int]:
     """First pass over a video: evenly spaced grey frames, without knowing its length.
 
     Keeps every ``stride``-th frame and doubles the stride (dropping every other kept
@@ -89,7 +124,7 @@ def read_samples(path: Path, max_samples: int) -> tuple[np.ndarray, int, float, 
     max_samples/2 and max_samples frames spread over the whole video remain.
     Returns (samples (k, h, w) uint8, frames read, fps or NaN, announced frame count).
     """
-    cap, fps = open_capture(path)
+    cap, fps = open_capture(path, luma)
     announced = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
     kept: list[np.ndarray] = []
     stride, n = 1, 0
@@ -112,10 +147,10 @@ def read_samples(path: Path, max_samples: int) -> tuple[np.ndarray, int, float, 
     return np.stack(kept), n, fps, announced
 
 
-def _reader(path: Path, rows: slice, cols: slice, out: queue.Queue, stop: threading.Event):
+def _reader(path, rows, cols, out: queue.Queue, stop: threading.Event, luma: bool):
     cap = None
     try:
-        cap, _ = open_capture(path)
+        cap, _ = open_capture(path, luma)
         while not stop.is_set():
             ok, frame = cap.read()
             if not ok or frame is None:
@@ -129,7 +164,9 @@ def _reader(path: Path, rows: slice, cols: slice, out: queue.Queue, stop: thread
         out.put(None)
 
 
-def iter_gray_frames(path: Path, rows: slice, cols: slice) -> Iterator[np.ndarray]:
+def iter_gray_frames(
+    path: Path, rows: slice, cols: slice, luma: bool = False
+) -> Iterator[np.ndarray]:
     """Second pass: every frame, grey, cropped to (rows, cols), in order.
 
     Decoding runs in a thread (OpenCV releases the GIL), so it overlaps the detection
@@ -137,7 +174,8 @@ def iter_gray_frames(path: Path, rows: slice, cols: slice) -> Iterator[np.ndarra
     """
     frames: queue.Queue = queue.Queue(maxsize=64)
     stop = threading.Event()
-    thread = threading.Thread(target=_reader, args=(path, rows, cols, frames, stop), daemon=True)
+    args = (path, rows, cols, frames, stop, luma)
+    thread = threading.Thread(target=_reader, args=args, daemon=True)
     thread.start()
     try:
         while True:
