@@ -311,6 +311,8 @@ def _read_npz(path: Path, allow_pickle: bool) -> dict[str, Any]:
         out["seed"] = int(seed.reshape(()))
     if "scale" in z:
         out["file_scale"] = _scalar(path, z["scale"], "scale")
+    if "headings" in z:
+        out["headings"] = _numeric_array(path, z["headings"], "headings")
     if "meta" in z:
         meta = z["meta"]
         if meta.dtype.kind != "U" or meta.size != 1:
@@ -718,6 +720,7 @@ def read_trajectory(
             seed=raw.get("seed"),
             scale=used_scale,
             meta=meta,
+            headings=raw.get("headings"),
         )
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from None
@@ -736,6 +739,8 @@ def _npz_payload(traj: Trajectory) -> dict[str, np.ndarray]:
         payload["seed"] = np.asarray(traj.seed, dtype=np.int64)
     if traj.scale is not None:
         payload["scale"] = np.asarray(traj.scale, dtype=np.float64)
+    if traj.headings is not None:
+        payload["headings"] = np.asarray(traj.headings, dtype=np.float64)
     if traj.meta:
         try:
             text = json.dumps(traj.meta)

@@ -53,6 +53,20 @@ def _plural(n: int, word: str) -> str:
     return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
+def _check_headings(headings, shape: tuple[int, int]) -> np.ndarray:
+    """(frames, agents) float64 read-only copy of headings, checked."""
+    try:
+        head = np.array(headings, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise InputError("headings must be an array of numbers (radians)") from exc
+    if head.shape != tuple(shape):
+        raise InputError(f"headings must have shape {tuple(shape)}, got {head.shape}")
+    if np.isinf(head).any():
+        raise InputError("headings must be finite radians or NaN (unknown)")
+    head.setflags(write=False)
+    return head
+
+
 @dataclass(frozen=True)
 class Trajectory:
     """Positions of a swarm over time (SPEC §6).
@@ -61,7 +75,9 @@ class Trajectory:
     dt: seconds between frames. arena: (width, height) in metres, origin south-west,
     north is +y. tree/seed: the true tree text and seed when the trajectory was
     simulated. scale: pixels per metre when the data came from pixels. meta: free-form,
-    JSON-able provenance.
+    JSON-able provenance. headings: optional (frames, agents) float64 radians, the way
+    each agent faces (counter-clockwise from +x, the model's frame), NaN where unknown;
+    tracked videos of elongated animals carry it.
     """
 
     positions: np.ndarray
@@ -71,6 +87,7 @@ class Trajectory:
     seed: int | None = None
     scale: float | None = None
     meta: dict = field(default_factory=dict)
+    headings: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         pos = self.positions
@@ -120,6 +137,8 @@ class Trajectory:
             object.__setattr__(self, "scale", check_scale(self.scale))
         if not isinstance(self.meta, dict):
             raise InputError(f"meta must be a dict, got {type(self.meta).__name__}")
+        if self.headings is not None:
+            object.__setattr__(self, "headings", _check_headings(self.headings, pos.shape[:2]))
 
     @property
     def frames(self) -> int:
@@ -243,6 +262,7 @@ def clean(traj: Trajectory, *, min_presence: float = 0.5) -> tuple[Trajectory, l
 
     kept = np.flatnonzero(keep)
     out = np.array(pos[:, kept, :])
+    head = None if traj.headings is None else traj.headings[:, kept]
     miss = missing[:, kept]
     frame_idx = np.arange(frames)
     filled = 0
@@ -275,7 +295,7 @@ def clean(traj: Trajectory, *, min_presence: float = 0.5) -> tuple[Trajectory, l
         "filled_positions": filled,
         "longest_gap": longest,
     }
-    return dataclasses.replace(traj, positions=out, meta=meta), warnings
+    return dataclasses.replace(traj, positions=out, meta=meta, headings=head), warnings
 
 
 def resample(traj: Trajectory, tick: float) -> Trajectory:
@@ -312,4 +332,9 @@ def resample(traj: Trajectory, tick: float) -> Trajectory:
         out[inexact] = (1.0 - w[inexact]) * pos[lo[inexact]] + w[inexact] * pos[hi[inexact]]
     meta = dict(traj.meta)
     meta["resampled_from_dt"] = dt
-    return dataclasses.replace(traj, positions=out, dt=tk, meta=meta)
+    head = None
+    if traj.headings is not None:  # angles: interpolate the unit vector, not the angle
+        c, s = np.cos(traj.headings), np.sin(traj.headings)
+        wh = w[..., 0]
+        head = np.arctan2((1.0 - wh) * s[lo] + wh * s[hi], (1.0 - wh) * c[lo] + wh * c[hi])
+    return dataclasses.replace(traj, positions=out, dt=tk, meta=meta, headings=head)

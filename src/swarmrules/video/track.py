@@ -591,6 +591,8 @@ def _result(path, pixels, fps, cal, model, record, opts, warnings, timing, cross
         seed=seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
         scale=cal.scale,
         meta={"source": "video", "path": str(path), "tracking": summary},
+        # the image's y axis points down, the model's up: angles change sign
+        headings=None if heading is None else -heading,
     )
     if opts.tick:
         traj = resample(traj, opts.tick)
