@@ -74,7 +74,8 @@ class TrackOptions:
     (at the floor's median brightness); background: "auto" (median, then agents that
     never moved removed) or "median"; max_gap: longest run of missing frames bridged;
     gate: largest distance (pixels) an agent moves between frames; fps: frame rate when
-    the file's is missing or wrong; tick: resample onto this many seconds per frame.
+    the file's is missing or wrong; tick: resample onto this many seconds per frame;
+    max_frames: track only the first this many frames (None: all).
     """
 
     roi: tuple[float, float, float, float] | None = None
@@ -91,6 +92,7 @@ class TrackOptions:
     fps: float | None = None
     tick: float | None = None
     max_samples: int = 48
+    max_frames: int | None = None
 
     def __post_init__(self) -> None:
         if self.polarity not in ("auto", "dark", "light"):
@@ -112,6 +114,8 @@ class TrackOptions:
             raise InputError(f"count must be a whole number >= 1, got {self.count}")
         if self.max_gap < 0:
             raise InputError(f"max gap must be >= 0 frames, got {self.max_gap}")
+        if self.max_frames is not None and self.max_frames < 2:
+            raise InputError(f"frames must be at least 2, got {self.max_frames}")
         if self.max_samples < 3:
             raise InputError("max_samples must be at least 3")
         if self.area is not None and not 0 <= self.area[0] < self.area[1]:
@@ -428,10 +432,10 @@ def _first_pass(
     probe.release()
     per_frame = max(size[0] * size[1], 1)
     max_samples = int(min(opts.max_samples, max(8, SAMPLE_BYTES // per_frame)))
-    samples, frames, file_fps, announced = read_samples(path, max_samples, luma)
+    samples, frames, file_fps, announced = read_samples(path, max_samples, luma, opts.max_frames)
     if frames < 2:
         raise InputError(f"{path} has only {frames} frame; tracking needs at least 2")
-    if announced > 0 and frames < 0.9 * announced:
+    if announced > 0 and frames < 0.9 * min(announced, opts.max_frames or announced):
         warnings.append(
             f"{path.name} ends after {frames} of the {announced} frames its header announces"
             " (a damaged or truncated file?)"
@@ -470,6 +474,8 @@ def track_video(
     looks = _Looks(model, frames) if model.drift else None
     tracked = []
     for f, frame in enumerate(iter_gray_frames(path, rows, cols, luma)):
+        if opts.max_frames is not None and f >= opts.max_frames:
+            break
         mask = bgm.agent_mask(frame, model.trigger, model.polarity, model.offset(frame))
         det, groups, lone = frame_positions(mask, model, linker.predict())
         tracked.append(linker.update(det, groups))

@@ -115,13 +115,14 @@ def _gray(frame: np.ndarray) -> np.ndarray:
 
 
 def read_samples(
-    path: Path, max_samples: int, luma: bool = False
+    path: Path, max_samples: int, luma: bool = False, limit: int | None = None
 ) -> tuple[np.ndarray, int, float, int]:
     """First pass over a video: evenly spaced grey frames, without knowing its length.
 
     Keeps every ``stride``-th frame and doubles the stride (dropping every other kept
     frame) whenever more than ``max_samples`` are held, so at the end between
     max_samples/2 and max_samples frames spread over the whole video remain.
+    Reads at most ``limit`` frames (None: all).
     Returns (samples (k, h, w) uint8, frames read, fps or NaN, announced frame count).
     """
     cap, fps = open_capture(path, luma)
@@ -129,7 +130,7 @@ def read_samples(
     kept: list[np.ndarray] = []
     stride, n = 1, 0
     try:
-        while True:
+        while limit is None or n < limit:
             if n % stride == 0:
                 ok, frame = cap.read()
                 if not ok or frame is None:
