@@ -145,6 +145,13 @@ def add_parser(sub) -> None:
     p.add_argument("input", help="video file (.mp4, .avi, .mkv, .mov ...)")
     p.add_argument("-o", "--output", help="trajectory file to write (.npz or .csv)")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument(
+        "--preview",
+        metavar="OUT",
+        help="also write the video with the tracked identities, trails and uncertain"
+        " positions drawn on: a video file (.mp4, .avi ...) or a folder for PNGs"
+        " (default: none)",
+    )
     g = p.add_argument_group("calibration and time")
     g.add_argument(
         "--arena", type=positive_float, nargs=2, metavar=("W", "H"), help="arena size, metres"
@@ -156,15 +163,36 @@ def add_parser(sub) -> None:
     p.set_defaults(run=run)
 
 
+def _write_preview(video: str, out: Path, result: TrackResult) -> None:
+    import math
+
+    from swarmrules.video.preview import uncertain, write_preview
+
+    frames, n, _ = result.pixels.shape
+    ids = result.identities
+    unsure = uncertain(frames, n, ids.fragments if ids is not None and ids.used else None)
+    radius = math.sqrt(result.model.agent_area / math.pi)
+    fps = result.summary["fps"]
+    write_preview(Path(video), out, result.pixels, result.headings, unsure, radius, fps)
+
+
 def run(args: argparse.Namespace) -> int:
     out = Path(args.output) if args.output else None
     if out is not None and out.suffix.lower() not in _OUTPUTS:
         raise InputError(f"cannot write {out}: the output must be a .npz or a .csv file")
+    preview = None
+    if args.preview:
+        from swarmrules.video.preview import check_preview_path
+
+        preview = check_preview_path(args.preview)
     result = run_tracker(args.input, track_options(args, tick=args.tick))
     if out is not None:
         writer = write_csv_long if out.suffix.lower() == ".csv" else write_trajectory
         writer(result.trajectory, out)
+    if preview is not None:
+        _write_preview(args.input, preview, result)
     summary = result.summary | {"output": str(out) if out else None}
+    summary["preview"] = str(preview) if preview else None
     if args.json:
         print(json.dumps(summary))
         return 0
