@@ -373,6 +373,8 @@ def _read_npz(path: Path, allow_pickle: bool) -> dict[str, Any]:
     world = _npz_world(path, z)
     if world:
         out["world"] = world
+    if "headings" in z:
+        out["headings"] = _numeric_array(path, z["headings"], "headings")
     if "meta" in z:
         meta = z["meta"]
         if meta.dtype.kind != "U" or meta.size != 1:
@@ -825,6 +827,7 @@ def read_trajectory(
             scale=used_scale,
             meta=meta,
             world=raw.get("world"),
+            headings=raw.get("headings"),
         )
     except InputError as exc:
         raise InputError(f"{path}: {exc}") from None
@@ -850,6 +853,8 @@ def _npz_payload(traj: Trajectory) -> dict[str, np.ndarray]:
             payload[key] = np.asarray(value, dtype=np.str_)
         else:
             raise InputError(f"world setting {key}={value!r} cannot be saved")
+    if traj.headings is not None:
+        payload["headings"] = np.asarray(traj.headings, dtype=np.float64)
     if traj.meta:
         try:
             text = json.dumps(traj.meta)

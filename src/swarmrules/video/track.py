@@ -32,6 +32,7 @@ import numpy as np
 from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory, resample
 from swarmrules.video import background as bgm
+from swarmrules.video.appearance import FEATURES, describe
 from swarmrules.video.calibration import Calibration, calibrate, roi_slices
 from swarmrules.video.detect import (
     COMPACT,
@@ -42,11 +43,14 @@ from swarmrules.video.detect import (
     estimate_count,
     find_blobs,
 )
+from swarmrules.video.identity import IdentityResult, assign_identities, headings
+from swarmrules.video.learn import LEARN_FRAMES, Segmentation, learn_segmentation
 from swarmrules.video.link import Linker, bridge_gaps, resolve_crossings
 from swarmrules.video.split import shape_of, split_blob
 from swarmrules.video.videoio import (
     check_video_file,
     iter_gray_frames,
+    luma_works,
     open_capture,
     read_samples,
     read_sidecar,
@@ -70,7 +74,8 @@ class TrackOptions:
     (at the floor's median brightness); background: "auto" (median, then agents that
     never moved removed) or "median"; max_gap: longest run of missing frames bridged;
     gate: largest distance (pixels) an agent moves between frames; fps: frame rate when
-    the file's is missing or wrong; tick: resample onto this many seconds per frame.
+    the file's is missing or wrong; tick: resample onto this many seconds per frame;
+    max_frames: track only the first this many frames (None: all).
     """
 
     roi: tuple[float, float, float, float] | None = None
@@ -87,6 +92,7 @@ class TrackOptions:
     fps: float | None = None
     tick: float | None = None
     max_samples: int = 48
+    max_frames: int | None = None
 
     def __post_init__(self) -> None:
         if self.polarity not in ("auto", "dark", "light"):
@@ -108,6 +114,8 @@ class TrackOptions:
             raise InputError(f"count must be a whole number >= 1, got {self.count}")
         if self.max_gap < 0:
             raise InputError(f"max gap must be >= 0 frames, got {self.max_gap}")
+        if self.max_frames is not None and self.max_frames < 2:
+            raise InputError(f"frames must be at least 2, got {self.max_frames}")
         if self.max_samples < 3:
             raise InputError("max_samples must be at least 3")
         if self.area is not None and not 0 <= self.area[0] < self.area[1]:
@@ -136,6 +144,23 @@ class DetectionModel:
     gate: float
     static_regions: int
     shape: np.ndarray | None  # (2,) covariance eigenvalues of one agent's pixels
+    clean: float | None = None  # share of samples showing the N agents apart (count given)
+    floor: np.ndarray | None = None  # (h/8, w/8) background sub-grid
+    drift: bool = False  # whether exposure drift is followed (count given)
+
+    @property
+    def body_length(self) -> float:
+        """Pixels: a rod of length L has variance L^2 / 12 along itself."""
+        if self.shape is None:
+            return 2.0 * math.sqrt(self.agent_area / math.pi)
+        return math.sqrt(12.0 * float(self.shape[0]))
+
+    def offset(self, frame: np.ndarray) -> int:
+        """The frame's exposure drift, grey levels (``background.frame_offsets``)."""
+        if not self.drift:
+            return 0
+        # every 16th pixel: about 4,000 of a megapixel frame, plenty for a median
+        return int(bgm.frame_offsets(frame[None, ::16, ::16], self.floor[::2, ::2], 1)[0])
 
     def summary(self) -> dict:
         return {
@@ -147,6 +172,7 @@ class DetectionModel:
             "gate_px": round(self.gate, 2),
             "static_regions_removed": self.static_regions,
             "agent_shape_px": None if self.shape is None else [round(v, 2) for v in self.shape],
+            "frames_clean": None if self.clean is None else round(self.clean, 3),
         }
 
 
@@ -163,6 +189,8 @@ class TrackResult:
     model: DetectionModel
     summary: dict
     warnings: list[str] = field(default_factory=list)
+    headings: np.ndarray | None = None  # (frames, n) radians in the image (NaN: unknown)
+    identities: IdentityResult | None = None  # fragments and the appearance model
 
 
 def _json_num(v: float):
@@ -179,6 +207,8 @@ def learn_model(
     """The detection model from (k, h, w) uint8 samples and their (h, w) median."""
     sigma = bgm.noise_sigma(samples, background)
     surface = bgm.lighting_surface(background)
+    if opts.count and not (opts.threshold or opts.agent_area or opts.area):
+        return _learn_counted(samples, background, surface, sigma, opts, path)
     polarity, t0 = _polarity_and_threshold(samples, background, surface, sigma, opts, path)
     lo, hi = opts.area if opts.area else (MIN_BLOB, math.inf)
     lo = max(lo, MIN_BLOB)
@@ -239,6 +269,57 @@ def _check_count(path, count: int, area: float, pixels: int, areas: list) -> Non
             f"--count {count}, but the fullest sampled frame of {path} shows the area of about"
             f" {seen:.0f} agents of {area:.0f} px"
         )
+
+
+def _learn_counted(samples, background, surface, sigma, opts, path) -> DetectionModel:
+    """The detection model when the number of agents is known (``learn.py``): threshold,
+    area and shape consistent with the count. Agents that never moved are removed from
+    the background only when the samples show fewer agents than the count and the repair
+    makes more frames clean (a dark tank wall must not become a permanent agent)."""
+    polarity, top = _polarity_and_threshold(samples, background, surface, sigma, opts, path)
+    floor = max(5.0 * sigma, bgm.MIN_LEVEL)
+    few = samples[:: max(1, samples.shape[0] // LEARN_FRAMES)][:LEARN_FRAMES]
+
+    def learn(bg: np.ndarray) -> Segmentation:
+        # the frame's drift, in the relative units of agent_difference
+        drift = _signed(bgm.frame_offsets(few, bg), polarity)[:, None, None]
+        scale = bgm.reference_level(bg) / np.maximum(bg.astype(np.float32), 1.0)
+        diff = bgm.agent_difference(few, bg, polarity) - drift * scale
+        return learn_segmentation(diff, opts.count, floor, 2.0 * top)
+
+    seg, static, bg = learn(background), 0, background
+    if opts.background == "auto" and math.isfinite(seg.area) and seg.clean < 0.5:
+        limit = opts.count * seg.area * 1.5
+        fixed, regions, _ = bgm.repair_static(
+            background, surface, polarity, seg.threshold, seg.area, limit
+        )
+        if regions:
+            again = learn(fixed)
+            if again.clean > seg.clean:
+                seg, static, bg = again, regions, fixed
+    if not math.isfinite(seg.area):
+        raise _no_agents(path, f"no frame shows {opts.count} {polarity} blobs")
+    return DetectionModel(
+        polarity=polarity,
+        threshold=seg.threshold,
+        noise=sigma,
+        trigger=bgm.trigger_image(bg, seg.threshold, sigma, polarity),
+        agent_area=seg.area,
+        min_area=max(MIN_BLOB, 0.3 * seg.area),
+        max_area=math.inf,
+        count=opts.count,
+        gate=opts.gate or max(seg.length, 3.0),
+        static_regions=static,
+        shape=seg.shape,
+        clean=seg.clean,
+        floor=bg[::8, ::8].copy(),
+        drift=True,
+    )
+
+
+def _signed(offsets: np.ndarray, polarity: str) -> np.ndarray:
+    """Exposure drift as an agent difference: a brighter frame looks less dark."""
+    return -offsets if polarity == "dark" else offsets
 
 
 def _polarity_and_threshold(samples, background, surface, sigma, opts, path):
@@ -326,16 +407,18 @@ def hidden_agents(blobs, counts: np.ndarray, pred: np.ndarray, model: DetectionM
 
 def frame_positions(
     mask: np.ndarray, model: DetectionModel, pred: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """(d, 2) agent positions (ROI pixels) in one frame's (h, w) agent mask, and (d,) the
-    blob of each position split from agents overlapping one another (-1: a clear one).
+) -> tuple[np.ndarray, np.ndarray, list]:
+    """(d, 2) agent positions (ROI pixels) in one frame's (h, w) agent mask, (d,) the
+    blob of each position split from agents overlapping one another (-1: a clear one),
+    and the contours of the lone agents, which are the first positions.
 
     pred: (n, 2) positions the linker expects (NaN rows: identities not seen yet)."""
     blobs = find_blobs(mask, model.min_area, model.max_area)
     pred = pred[np.isfinite(pred[:, 0])]
     counts = agent_counts(blobs.areas, model.agent_area, model.count)
     counts = hidden_agents(blobs, counts, pred, model)
-    parts = [blobs.centroids[counts <= 1]]
+    single = counts <= 1
+    parts = [blobs.centroids[single]]
     groups = [np.full(len(parts[0]), -1)]
     for j in np.flatnonzero(counts > 1):
         contour, k = blobs.contours[j], int(counts[j])
@@ -343,7 +426,8 @@ def frame_positions(
         centres = split_blob(blob_pixels(contour, mask), k, priors, model.shape)
         parts.append(centres)
         groups.append(np.where(_overlapping(centres, blobs.areas[j], model), j, -1))
-    return np.concatenate(parts), np.concatenate(groups)
+    lone = [c for c, one in zip(blobs.contours, single, strict=True) if one]
+    return np.concatenate(parts), np.concatenate(groups), lone
 
 
 def _overlapping(centres: np.ndarray, area: float, model: DetectionModel) -> np.ndarray:
@@ -358,7 +442,9 @@ def _overlapping(centres: np.ndarray, area: float, model: DetectionModel) -> np.
     return gap.min(axis=1) < OVERLAP * 2.0 * math.sqrt(model.agent_area / math.pi)
 
 
-def _first_pass(path: Path, opts: TrackOptions) -> tuple[np.ndarray, int, float, list[str]]:
+def _first_pass(
+    path: Path, opts: TrackOptions, luma: bool
+) -> tuple[np.ndarray, int, float, list[str]]:
     """(samples, frames, fps, warnings) with the frame rate settled."""
     warnings: list[str] = []
     probe, _ = open_capture(path)
@@ -366,10 +452,10 @@ def _first_pass(path: Path, opts: TrackOptions) -> tuple[np.ndarray, int, float,
     probe.release()
     per_frame = max(size[0] * size[1], 1)
     max_samples = int(min(opts.max_samples, max(8, SAMPLE_BYTES // per_frame)))
-    samples, frames, file_fps, announced = read_samples(path, max_samples)
+    samples, frames, file_fps, announced = read_samples(path, max_samples, luma, opts.max_frames)
     if frames < 2:
         raise InputError(f"{path} has only {frames} frame; tracking needs at least 2")
-    if announced > 0 and frames < 0.9 * announced:
+    if announced > 0 and frames < 0.9 * min(announced, opts.max_frames or announced):
         warnings.append(
             f"{path.name} ends after {frames} of the {announced} frames its header announces"
             " (a damaged or truncated file?)"
@@ -392,7 +478,8 @@ def track_video(
     start = time.perf_counter()
     path = check_video_file(path)
     sidecar, record = read_sidecar(path)
-    samples, frames, fps, warnings = _first_pass(path, opts)
+    luma = luma_works(path)
+    samples, frames, fps, warnings = _first_pass(path, opts, luma)
     full_bg = bgm.median_background(samples)
     cal, cal_warnings = calibrate(
         full_bg.shape, full_bg, roi=opts.roi, arena=opts.arena, scale=opts.scale, sidecar=sidecar
@@ -404,24 +491,96 @@ def track_video(
     learnt = time.perf_counter()
 
     linker = Linker(model.count, model.gate)
+    looks = _Looks(model, frames) if model.drift else None
     tracked = []
-    for f, frame in enumerate(iter_gray_frames(path, rows, cols)):
-        mask = bgm.agent_mask(frame, model.trigger, model.polarity)
-        tracked.append(linker.update(*frame_positions(mask, model, linker.predict())))
+    for f, frame in enumerate(iter_gray_frames(path, rows, cols, luma)):
+        if opts.max_frames is not None and f >= opts.max_frames:
+            break
+        mask = bgm.agent_mask(frame, model.trigger, model.polarity, model.offset(frame))
+        det, groups, lone = frame_positions(mask, model, linker.predict())
+        tracked.append(linker.update(det, groups))
+        if looks is not None:
+            looks.add(f, frame, lone, linker)
         if progress and f % 50 == 49:
             progress(f + 1, frames)
     if len(tracked) < 2:
         raise InputError(f"cannot read {path}: the frames could not be decoded a second time")
-    pixels = np.stack(tracked) + np.array([cols.start, rows.start], dtype=np.float64)
-    pixels, crossings = resolve_crossings(pixels, linker.tangles)
+    pixels = np.stack(tracked)
+    ids = None
+    if looks is not None:
+        lone, jumped, feats, axis = looks.arrays(len(tracked))
+        ids = assign_identities(pixels, lone, jumped, feats, 1.5 * model.gate)
+    if ids is not None and ids.used:
+        pixels, crossings = ids.positions, (0, 0)
+        axis = _reorder(axis, ids.order)
+    else:
+        pixels, crossings = resolve_crossings(pixels, linker.tangles)
+        axis = None if ids is None else axis  # the tracks keep the linker's order
+    heading = None
+    if axis is not None:
+        heading = headings(axis, pixels, 0.02 * model.gate)
+    pixels = pixels + np.array([cols.start, rows.start], dtype=np.float64)
     elapsed = time.perf_counter() - start
     timing = (elapsed, learnt - start)
-    return _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings)
+    extra = (ids, heading)
+    return _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings, extra)
 
 
-def _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings):
+def _reorder(values: np.ndarray, order: np.ndarray) -> np.ndarray:
+    """(frames, n) values of linker tracks -> of final identities (NaN: none)."""
+    rows = np.arange(order.shape[0])[:, None]
+    out = values[rows, np.maximum(order, 0)]
+    return np.where(order >= 0, out, np.nan)
+
+
+class _Looks:
+    """Per frame and linker track: lone or not, re-acquired or not, the appearance
+    features and the body axis of lone agents (``appearance.describe``)."""
+
+    def __init__(self, model: DetectionModel, frames: int) -> None:
+        self.model, n = model, model.count
+        size = frames + 8  # the header's count may be a little short
+        self.lone = np.zeros((size, n), dtype=bool)
+        self.jumped = np.zeros((size, n), dtype=bool)
+        self.feats = np.full((size, n, FEATURES), np.nan, dtype=np.float32)
+        self.axis = np.full((size, n), np.nan)
+        self.length = model.body_length
+
+    def add(self, f: int, frame: np.ndarray, lone: list, linker: Linker) -> None:
+        if f >= self.lone.shape[0]:
+            self._grow()
+        self.jumped[f] = linker.jumped
+        floor = self.model.floor
+        for d, contour in enumerate(lone):
+            ident = linker.owner[d]
+            if ident < 0:
+                continue
+            x, y = contour[0, 0]
+            level = float(floor[min(y // 8, floor.shape[0] - 1), min(x // 8, floor.shape[1] - 1)])
+            feat, theta = describe(frame, contour, self.length, level, self.model.polarity)
+            self.feats[f, ident], self.axis[f, ident] = feat, theta
+            self.lone[f, ident] = True
+
+    def _grow(self) -> None:
+        grow = self.lone.shape[0]
+        self.lone = np.concatenate([self.lone, np.zeros_like(self.lone[:grow])])
+        self.jumped = np.concatenate([self.jumped, np.zeros_like(self.jumped[:grow])])
+        self.feats = np.concatenate([self.feats, np.full_like(self.feats[:grow], np.nan)])
+        self.axis = np.concatenate([self.axis, np.full_like(self.axis[:grow], np.nan)])
+
+    def arrays(self, frames: int):
+        return (
+            self.lone[:frames],
+            self.jumped[:frames],
+            self.feats[:frames],
+            self.axis[:frames],
+        )
+
+
+def _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings, extra):
     """Bridge the gaps, convert to metres, summarise: the TrackResult."""
     elapsed, first_s = timing
+    ids, heading = extra
     detected = np.isfinite(pixels[..., 0])
     bridged, runs, filled = bridge_gaps(pixels, opts.max_gap)
     never = int((~detected.any(axis=0)).sum())
@@ -447,6 +606,8 @@ def _result(path, pixels, fps, cal, model, record, opts, warnings, timing, cross
         "frames_per_second": round(pixels.shape[0] / max(elapsed, 1e-9), 1),
         "warnings": list(warnings),
     }
+    if ids is not None:
+        summary |= ids.summary() | {"fragment_identities": ids.fragment_table()}
     tree, seed = record.get("tree"), record.get("seed")
     traj = Trajectory(
         positions=cal.to_metres(bridged),
@@ -456,9 +617,11 @@ def _result(path, pixels, fps, cal, model, record, opts, warnings, timing, cross
         seed=seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
         scale=cal.scale,
         meta={"source": "video", "path": str(path), "tracking": summary},
+        # the image's y axis points down, the model's up: angles change sign
+        headings=None if heading is None else -heading,
     )
     if opts.tick:
         traj = resample(traj, opts.tick)
     summary["output_frames"] = traj.frames
     summary["output_dt"] = traj.dt
-    return TrackResult(traj, pixels, detected, cal, model, summary, warnings)
+    return TrackResult(traj, pixels, detected, cal, model, summary, warnings, heading, ids)
