@@ -33,6 +33,7 @@ from swarmrules.search.extract import first_batch
 from swarmrules.search.memory import check_extraction
 from swarmrules.world import extract_in_world
 from swarmrules.world.infer import check_fit
+from swarmrules.world.record import world_rows
 
 
 def add_parser(sub) -> None:

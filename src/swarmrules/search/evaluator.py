@@ -98,9 +98,7 @@ class Evaluator:
     def _batch(self, rows: np.ndarray, init: np.ndarray, reps: np.ndarray) -> np.ndarray:
         """Metrics (runs, frames, 9) of one batch; its positions are freed on return."""
         pos = simulate(rows, init, self.headings[reps], self.config)
-        return compute_metrics(
-            pos, sensing_distance=self.metric_sensing, period=self.config.period
-        )
+        return compute_metrics(pos, sensing_distance=self.metric_sensing, period=self.config.period)
 
     def _score(self, runs: np.ndarray) -> float:
         d = fitness(self.observed, runs, self.norm)
