@@ -272,7 +272,8 @@ def test_track_count_the_video_cannot_hold(refused, small_video):
 
 
 def test_track_count_far_above_what_is_seen(refused, small_video):
-    refused("track", small_video, "--count", 40, match="shows the area of about")
+    # the count-driven segmentation finds no frame with that many agents
+    refused("track", small_video, "--count", 40, match="40")
 
 
 @pytest.mark.parametrize(
