@@ -230,10 +230,15 @@ def _dask(
         pending = as_completed(futures)
         idle = time.monotonic()
         while not pending.is_empty():
-            done = pending.next_batch(block=False) if pending.has_ready() else []
-            for future in done:
-                yield from _result(future, address)
-            if done:
+            progressed = False
+            for future in pending.next_batch(block=False) if pending.has_ready() else []:
+                records = _fetch(future, address)
+                if records is None:  # its worker died: recomputed elsewhere, or never
+                    pending.add(future)
+                    continue
+                progressed = True
+                yield from records
+            if progressed:
                 idle = time.monotonic()
                 continue
             time.sleep(_POLL)
@@ -253,9 +258,15 @@ def _dask(
             client.close(timeout=2)
 
 
-def _result(future, address: str) -> list[dict]:
+def _fetch(future, address: str) -> list[dict] | None:
+    """The future's records, or None when they cannot be had within a poll: it is not
+    done again yet, or its result sat on a worker that died."""
+    if not future.done():
+        return None
     try:
-        return future.result()
+        return future.result(timeout=_POLL)
+    except TimeoutError:
+        return None
     except InputError:
         raise
     except (asyncio.CancelledError, concurrent.futures.CancelledError, OSError) as exc:

@@ -1,0 +1,168 @@
+"""Hostile cases that need real processes: a FIFO, kill -9, and a real Dask cluster on
+127.0.0.1 (scheduler and worker started and stopped by the tests, timeouts of seconds)."""
+
+import json
+import os
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+
+from swarmrules.cli.main import main
+
+SMALL = ["--targets", "4", "--population", "6", "--generations", "2", "--leaves", "2"]
+SMALL += ["--agents", "5", "--ticks", "15", "--batch", "1", "--workers", "1"]
+DASK_TIMEOUT = "3"
+
+
+def one_error_line(err: str) -> str:
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:"), err
+    assert "Traceback" not in err
+    return lines[0]
+
+
+def test_fifo_input_to_metrics_is_refused_not_read(tmp_path, cli_subprocess):
+    fifo = tmp_path / "in.npz"
+    os.mkfifo(fifo)
+    run = subprocess.run(
+        [*cli_subprocess, "metrics", str(fifo)], capture_output=True, text=True, timeout=60
+    )
+    assert run.returncode == 2
+    assert "not a regular file" in one_error_line(run.stderr)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["in.npz"]
+
+
+def test_stale_temporary_record_is_removed_by_the_next_run(tmp_path):
+    # what kill -9 during an atomic write leaves (the kill itself: tests/experiments)
+    out = tmp_path / "b"
+    assert main(["benchmark", *SMALL, "-o", str(out)]) == 0
+    stale = out / "records" / ".target-00003.abcd1234.tmp.json"
+    stale.write_text('{"half": ')
+    (out / "records" / "target-00001.json").unlink()
+    assert main(["benchmark", *SMALL, "-o", str(out)]) == 0
+    assert not stale.exists()
+    names = sorted(p.name for p in (out / "records").iterdir())
+    assert names == [f"target-0000{i}.json" for i in range(4)]
+
+
+# ------------------------------------------------------------------------ a real cluster
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start(args: list[str]) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", *args], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+
+
+def stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        proc.kill()
+    proc.wait(timeout=30)
+
+
+@pytest.fixture
+def scheduler():
+    port = free_port()
+    proc = start(["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", str(port)])
+    proc.args_address = f"tcp://127.0.0.1:{port}"
+    deadline = time.monotonic() + 60
+    while True:  # until it listens
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                break
+        assert time.monotonic() < deadline and proc.poll() is None
+        time.sleep(0.1)
+    yield proc
+    stop(proc)
+
+
+def worker(address: str) -> subprocess.Popen:
+    """A worker process, returned once the scheduler knows it."""
+    from distributed import Client
+
+    args = ["distributed.cli.dask_worker", address, "--nthreads", "1", "--no-nanny"]
+    proc = start([*args, "--no-dashboard"])
+    with Client(address, timeout=30) as client:
+        client.wait_for_workers(1, timeout=60)
+    return proc
+
+
+def run_cli(capfd, *argv) -> tuple[int, str]:
+    capfd.readouterr()
+    code = main([str(a) for a in argv])
+    return code, capfd.readouterr().err
+
+
+def kill_after_first_record(out, proc) -> threading.Thread:
+    def watch():
+        deadline = time.monotonic() + 120
+        while not (out / "records").is_dir() or not any((out / "records").iterdir()):
+            if time.monotonic() > deadline:
+                return
+            time.sleep(0.05)
+        proc.kill()
+
+    thread = threading.Thread(target=watch, daemon=True)
+    thread.start()
+    return thread
+
+
+def test_cluster_without_workers_times_out(scheduler, tmp_path, capfd, monkeypatch):
+    monkeypatch.setenv("SWARMRULES_DASK_TIMEOUT", DASK_TIMEOUT)
+    out = tmp_path / "b"
+    start_time = time.monotonic()
+    code, err = run_cli(
+        capfd, "benchmark", *SMALL[:-2], "--scheduler", scheduler.args_address, "-o", out
+    )
+    assert time.monotonic() - start_time < 20
+    assert code == 2 and "no Dask workers are connected" in one_error_line(err)
+    assert not out.exists()
+
+
+def test_every_worker_killed_is_an_error_and_resumable(scheduler, tmp_path, capfd, monkeypatch):
+    monkeypatch.setenv("SWARMRULES_DASK_TIMEOUT", DASK_TIMEOUT)
+    out = tmp_path / "b"
+    w = worker(scheduler.args_address)
+    try:
+        kill_after_first_record(out, w)
+        code, err = run_cli(
+            capfd, "benchmark", *SMALL[:-2], "--scheduler", scheduler.args_address, "-o", out
+        )
+    finally:
+        stop(w)
+    assert code == 2 and "every Dask worker" in one_error_line(err)
+    assert "distributed" not in err  # no Dask logging on stderr
+
+
+def test_scheduler_killed_one_line_then_resume_equals_local(
+    scheduler, tmp_path, capfd, monkeypatch
+):
+    monkeypatch.setenv("SWARMRULES_DASK_TIMEOUT", DASK_TIMEOUT)
+    out, reference = tmp_path / "b", tmp_path / "ref"
+    w = worker(scheduler.args_address)
+    try:
+        kill_after_first_record(out, scheduler)
+        code, err = run_cli(
+            capfd, "benchmark", *SMALL[:-2], "--scheduler", scheduler.args_address, "-o", out
+        )
+    finally:
+        stop(w)
+    assert code == 2 and "lost the Dask scheduler" in one_error_line(err)
+    saved = len(list((out / "records").iterdir()))
+    assert 1 <= saved < 4
+    assert main(["benchmark", *SMALL, "-o", str(out)]) == 0  # resumed, here locally
+    assert main(["benchmark", *SMALL, "-o", str(reference)]) == 0
+    for name in sorted(os.listdir(reference / "records")):
+        mine = json.loads((out / "records" / name).read_text())
+        theirs = json.loads((reference / "records" / name).read_text())
+        for record in (mine, theirs):
+            record.pop("seconds", None)
+        assert mine == theirs
