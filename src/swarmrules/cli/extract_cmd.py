@@ -25,6 +25,7 @@ from swarmrules.cli.outputs import check_output_dir
 from swarmrules.cli.track_cmd import add_track_options, run_tracker, summary_lines, track_options
 from swarmrules.config import VIDEO_START_NOISE, SearchConfig
 from swarmrules.observation import detect_format, locked_folder, write_trajectory
+from swarmrules.observation.formats import npz_shape
 from swarmrules.report import assess, write_report
 from swarmrules.search import extract
 from swarmrules.search.extract import first_batch
@@ -109,14 +110,15 @@ def run(args: argparse.Namespace) -> int:
         return _run(args, search, sim, video, out)
 
 
-def check_memory(traj, search: SearchConfig, sim, args: argparse.Namespace) -> None:
+def check_memory(
+    frames: int, agents: int, dt: float, search: SearchConfig, sim, args: argparse.Namespace
+) -> None:
     """Refuse, before the search, an extraction the memory budget cannot hold."""
-    frames = traj.frames
-    if traj.dt < sim.tick:  # it is resampled onto the tick first
-        frames = int(traj.duration / sim.tick + 1e-9) + 1
+    if dt < sim.tick:  # it is resampled onto the tick first
+        frames = int((frames - 1) * dt / sim.tick + 1e-9) + 1
     check_extraction(
         frames,
-        traj.agents,
+        agents,
         search.replicates,
         first_batch(search),
         alternatives=args.alternatives,
@@ -132,8 +134,11 @@ def _run(args, search: SearchConfig, sim, video: bool, out: Path | None) -> int:
         traj, tracking = tracked.trajectory, tracked.summary
         sys.stderr.write("\n".join(summary_lines(tracking)) + "\n")
     else:
+        shape = npz_shape(args.input)  # seconds before the file is read
+        if shape is not None:
+            check_memory(shape[0], shape[1], shape[2] or sim.tick, search, sim, args)
         traj = load_trajectory(args)
-    check_memory(traj, search, sim, args)
+    check_memory(traj.frames, traj.agents, traj.dt, search, sim, args)
     total = 1 if search.method == "exhaustive" else search.generations
     with progress_bar(total, "extract") as bar:
         result = extract(traj, search, sim, progress=lambda *_: bar.update())

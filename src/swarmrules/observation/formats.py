@@ -85,6 +85,7 @@ from swarmrules.resources import budget_bytes, gigabytes
 __all__ = [
     "check_regular_file",
     "detect_format",
+    "npz_shape",
     "read_trajectory",
     "write_trajectory",
     "write_csv_long",
@@ -262,9 +263,8 @@ def _scalar(path: Path, value: Any, what: str) -> float:
 # ----------------------------------------------------------------------------- readers
 
 
-def _header_bytes(fh: IO[bytes]) -> int:
-    """Bytes the array of an open .npy stream declares (0 for object arrays or when
-    the header cannot be read: the loader then gives its own error)."""
+def _header(fh: IO[bytes]) -> tuple[tuple[int, ...], np.dtype] | None:
+    """(shape, dtype) an open .npy stream declares; None when it cannot be read."""
     try:
         version = np.lib.format.read_magic(fh)
         if version == (1, 0):
@@ -272,10 +272,36 @@ def _header_bytes(fh: IO[bytes]) -> int:
         else:  # 2.0; 3.0 differs only in the header's text encoding
             shape, _, dtype = np.lib.format.read_array_header_2_0(fh)
     except Exception:  # a damaged header: np.load reports it
+        return None
+    return shape, dtype
+
+
+def _header_bytes(fh: IO[bytes]) -> int:
+    """Bytes the array of an open .npy stream declares (0 for object arrays or when
+    the header cannot be read: the loader then gives its own error)."""
+    header = _header(fh)
+    if header is None or header[1].hasobject:
         return 0
-    if dtype.hasobject:
-        return 0
-    return math.prod(shape) * dtype.itemsize
+    return math.prod(header[0]) * header[1].itemsize
+
+
+def npz_shape(path: str | os.PathLike[str]) -> tuple[int, int, float | None] | None:
+    """(frames, agents, dt) of a swarmrules .npz from its headers alone, without reading
+    the positions (seconds for 10^6 frames); None when the file is not one."""
+    try:
+        with zipfile.ZipFile(path) as z:
+            with z.open("positions.npy") as fh:
+                header = _header(fh)
+            dt = None
+            if "dt.npy" in z.namelist():
+                with z.open("dt.npy") as fh:
+                    value = np.lib.format.read_array(fh, allow_pickle=False)
+                dt = float(value.reshape(-1)[0]) if value.size == 1 else None
+    except (zipfile.BadZipFile, OSError, KeyError, ValueError, TypeError, EOFError):
+        return None
+    if header is None or len(header[0]) != 3:
+        return None
+    return int(header[0][0]), int(header[0][1]), dt
 
 
 def _check_declared_size(path: Path, declared: int) -> None:
