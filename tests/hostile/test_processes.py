@@ -127,17 +127,21 @@ def test_cluster_without_workers_times_out(scheduler, tmp_path, capfd, monkeypat
     assert not out.exists()
 
 
-def test_every_worker_killed_is_an_error_and_resumable(scheduler, tmp_path, capfd, monkeypatch):
-    monkeypatch.setenv("SWARMRULES_DASK_TIMEOUT", DASK_TIMEOUT)
-    out = tmp_path / "b"
+def run_and_kill(capfd, scheduler, out, victim: str) -> tuple[int, str]:
+    """A benchmark on the cluster with one worker; the worker or the scheduler is killed
+    once the first record is saved."""
     w = worker(scheduler.args_address)
     try:
-        kill_after_first_record(out, w)
-        code, err = run_cli(
-            capfd, "benchmark", *SMALL[:-2], "--scheduler", scheduler.args_address, "-o", out
-        )
+        kill_after_first_record(out, w if victim == "worker" else scheduler)
+        address = scheduler.args_address
+        return run_cli(capfd, "benchmark", *SMALL[:-2], "--scheduler", address, "-o", out)
     finally:
         stop(w)
+
+
+def test_every_worker_killed_is_an_error_and_resumable(scheduler, tmp_path, capfd, monkeypatch):
+    monkeypatch.setenv("SWARMRULES_DASK_TIMEOUT", DASK_TIMEOUT)
+    code, err = run_and_kill(capfd, scheduler, tmp_path / "b", "worker")
     assert code == 2 and "every Dask worker" in one_error_line(err)
     assert "distributed" not in err  # no Dask logging on stderr
 
@@ -147,14 +151,7 @@ def test_scheduler_killed_one_line_then_resume_equals_local(
 ):
     monkeypatch.setenv("SWARMRULES_DASK_TIMEOUT", DASK_TIMEOUT)
     out, reference = tmp_path / "b", tmp_path / "ref"
-    w = worker(scheduler.args_address)
-    try:
-        kill_after_first_record(out, scheduler)
-        code, err = run_cli(
-            capfd, "benchmark", *SMALL[:-2], "--scheduler", scheduler.args_address, "-o", out
-        )
-    finally:
-        stop(w)
+    code, err = run_and_kill(capfd, scheduler, out, "scheduler")
     assert code == 2 and "lost the Dask scheduler" in one_error_line(err)
     saved = len(list((out / "records").iterdir()))
     assert 1 <= saved < 4

@@ -72,15 +72,12 @@ def check_extraction(
     replicates: int,
     first_batch: int,
     *,
-    alternatives: int = 5,
-    seeds: int = 16,
-    what: str = "this extraction",
+    what="this extraction",
+    **verdict: int,
 ) -> int:
     """Raise InputError, naming the estimate, unless an extraction fits the budget; else
-    the runs per batch it will use."""
-    floor = extraction_floor(
-        frames, agents, replicates, first_batch, alternatives=alternatives, seeds=seeds
-    )
+    the runs per batch it will use. ``verdict``: alternatives and seeds, as for the floor."""
+    floor = extraction_floor(frames, agents, replicates, first_batch, **verdict)
     need, budget = floor + run_bytes(frames, agents), budget_bytes()
     if need > budget:
         raise InputError(
