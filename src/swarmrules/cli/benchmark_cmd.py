@@ -46,7 +46,12 @@ def add_parser(sub) -> None:
     add_search_options(p)
     r = p.add_argument_group("where to run").add_mutually_exclusive_group()
     r.add_argument("--workers", type=positive_int, help="local processes (default: one per core)")
-    r.add_argument("--scheduler", metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
+    r.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="Dask scheduler, e.g. tcp://host:8786; the run stops when it has no worker, or"
+        " does not answer, for SWARMRULES_DASK_TIMEOUT seconds (default 60)",
+    )
     p.add_argument("--batch", type=positive_int, help="targets per task (default: automatic)")
     p.add_argument(
         "--verbose",
