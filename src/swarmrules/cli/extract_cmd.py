@@ -28,6 +28,7 @@ from swarmrules.cli.outputs import check_output_dir
 from swarmrules.cli.track_cmd import add_track_options, run_tracker, summary_lines, track_options
 from swarmrules.config import VIDEO_START_NOISE, SearchConfig
 from swarmrules.observation import detect_format, locked_folder, write_trajectory
+from swarmrules.observation.formats import npz_shape
 from swarmrules.report import assess, write_report
 from swarmrules.search.extract import first_batch
 from swarmrules.search.memory import check_extraction
@@ -124,17 +125,30 @@ def run(args: argparse.Namespace) -> int:
         return _run(args, search, video, out)
 
 
-def check_memory(obs, search: SearchConfig, args: argparse.Namespace) -> None:
-    """Refuse, before the search, an extraction the memory budget cannot hold (``obs``
-    is already on the model's ticks)."""
+def check_memory(frames: int, agents: int, search: SearchConfig, args) -> None:
+    """Refuse, before the search, an extraction of ``frames`` ticks that the memory
+    budget cannot hold."""
     check_extraction(
-        obs.frames,
-        obs.agents,
+        frames,
+        agents,
         search.replicates,
         first_batch(search),
         alternatives=args.alternatives,
         seeds=args.confidence_seeds,
     )
+
+
+def _check_npz_memory(args: argparse.Namespace, search: SearchConfig) -> None:
+    """From a swarmrules .npz's headers alone: refuse an extraction that cannot fit even
+    at the given --tick, or at one frame per tick when the tick is still to be inferred
+    (an upper bound: the message suggests a longer --tick)."""
+    shape = npz_shape(args.input)
+    if shape is None:
+        return
+    frames, agents, dt = shape
+    if args.tick and dt and dt < args.tick:  # it is resampled onto the tick first
+        frames = int((frames - 1) * dt / args.tick + 1e-9) + 1
+    check_memory(frames, agents, search, args)
 
 
 def _run(args, search: SearchConfig, video: bool, out: Path | None) -> int:
@@ -147,6 +161,7 @@ def _run(args, search: SearchConfig, video: bool, out: Path | None) -> int:
         traj, tracking = tracked.trajectory, tracked.summary
         sys.stderr.write("\n".join(summary_lines(tracking)) + "\n")
     else:
+        _check_npz_memory(args, search)  # seconds, before the file is read
         traj = load_trajectory(args)
     given = given_world(args, traj)
     total = 1 if search.method == "exhaustive" else search.generations
@@ -157,7 +172,7 @@ def _run(args, search: SearchConfig, video: bool, out: Path | None) -> int:
             given,
             progress=lambda *_: bar.update(),
             fit=args.sensing_fit,
-            check=lambda obs, _sim: check_memory(obs, search, args),
+            check=lambda obs, _sim: check_memory(obs.frames, obs.agents, search, args),
         )
     result, obs = found.result, found.obs
     for w in result.warnings:
