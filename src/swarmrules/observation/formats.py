@@ -78,6 +78,7 @@ from typing import IO, Any
 import numpy as np
 
 from swarmrules.errors import InputError
+from swarmrules.observation.trackers import HDF5_MAGIC, is_trex_npz, read_sleap, read_trex
 from swarmrules.observation.atomic import atomic_write
 from swarmrules.observation.trajectory import Trajectory, check_arena, check_scale
 
@@ -91,7 +92,9 @@ _PICKLE_HINT = "file contains pickled Python objects; pass --allow-pickle if you
 
 # content kind -> description used in messages
 _EXPECTED = {
-    ".npz": ({"npz"}, "a NumPy .npz archive"),
+    ".npz": ({"npz", "trex"}, "a NumPy .npz archive"),
+    ".slp": ({"hdf5"}, "a SLEAP .slp file (HDF5)"),
+    ".h5": ({"hdf5"}, "an HDF5 file"),
     ".npy": ({"npy", "pickle"}, "a NumPy .npy file"),
     ".pkl": ({"pickle", "npy"}, "a pickle file"),
     ".pickle": ({"pickle", "npy"}, "a pickle file"),
@@ -130,6 +133,8 @@ def _sniff_bytes(head: bytes) -> tuple[str, str]:
         return "video", "a video (AVI)"
     if head[:4] == b"\x1a\x45\xdf\xa3":
         return "video", "a video (Matroska/WebM)"
+    if head[:8] == HDF5_MAGIC:
+        return "hdf5", "an HDF5 file"
     if head[:4] == b"%PDF":
         return "other", "a PDF document"
     if head[:2] == b"\x1f\x8b":
@@ -160,10 +165,21 @@ def _open_checked(path: Path) -> bytes:
 def detect_format(path: str | os.PathLike[str]) -> str:
     """What a file holds, from its content.
 
-    One of "npz", "npy", "pickle", "csv" (any text), "video", "image", "empty", "other".
-    Raises InputError when the file is missing, a folder or unreadable.
+    One of "npz", "trex" (a TRex export: a folder, or one of its per-individual .npz),
+    "hdf5" (SLEAP .slp or analysis .h5), "npy", "pickle", "csv" (any text), "video",
+    "image", "empty", "other". Raises InputError when the file is missing or unreadable.
     """
-    return _sniff_bytes(_open_checked(Path(path)))[0]
+    return _sniff(Path(path))[0]
+
+
+def _sniff(path: Path) -> tuple[str, str]:
+    """(kind, description), trackers' exports included (``trackers.py``)."""
+    if path.is_dir():
+        return "trex", "a folder (read as a TRex export)"
+    kind, desc = _sniff_bytes(_open_checked(path))
+    if kind == "npz" and is_trex_npz(path):
+        return "trex", "a TRex per-individual export"
+    return kind, desc
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -600,8 +616,7 @@ def read_trajectory(
     arg_scale = None if scale is None else check_scale(scale)
     arg_arena = None if arena is None else check_arena(arena)
 
-    head = _open_checked(path)
-    kind, desc = _sniff_bytes(head)
+    kind, desc = _sniff(path)
     ext = path.suffix.lower()
     if kind == "empty":
         raise InputError(f"{path} is empty")
@@ -621,6 +636,10 @@ def read_trajectory(
                 f"{path}: scale applies to pixel data (CSV or idtracker.ai files); a .npz"
                 " trajectory is already in metres"
             )
+    elif kind == "trex":
+        raw = read_trex(path)
+    elif kind == "hdf5":
+        raw = read_sleap(path)
     elif kind == "npy":
         raw = _idtracker(path, _read_npy_object(path, allow_pickle))
     elif kind == "pickle":
@@ -681,6 +700,8 @@ def read_trajectory(
                 f"{path}: idtracker.ai trajectories are in pixels; pass --scale (pixels per"
                 " metre) or --arena (metres)"
             )
+    if raw.get("y_down") and known is not None:  # TRex: metres, y down, top = north wall
+        xy[..., 1] += known[1]
     if provenance:
         meta["units"] = "pixels" if raw["pixels"] else "metres"
         meta["dt_source"] = dt_source
