@@ -78,8 +78,8 @@ from typing import IO, Any
 import numpy as np
 
 from swarmrules.errors import InputError
-from swarmrules.observation.trackers import HDF5_MAGIC, is_trex_npz, read_sleap, read_trex
 from swarmrules.observation.atomic import atomic_write
+from swarmrules.observation.trackers import HDF5_MAGIC, is_trex_npz, read_sleap, read_trex
 from swarmrules.observation.trajectory import Trajectory, check_arena, check_scale
 
 __all__ = ["detect_format", "read_trajectory", "write_trajectory", "write_csv_long"]
