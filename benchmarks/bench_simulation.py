@@ -33,6 +33,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--tree", default=None, help="one tree for every row, e.g. 'A,A,A'")
+    parser.add_argument("--boundary", default="walls", choices=("walls", "periodic"))
     args = parser.parse_args()
 
     t0 = time.perf_counter()
@@ -42,10 +43,11 @@ def main() -> None:
 
     small = SimConfig(agents=3, ticks=2)
     start = [random_initial_positions(0, 3, small)]
+    small = SimConfig(agents=3, ticks=2, boundary=args.boundary)
     simulate_trees([Tree((0, 4, 2))], start, [0], small)  # compiles, or loads the cache
     compile_s = time.perf_counter() - t0
 
-    config = SimConfig(agents=args.agents, ticks=args.ticks)
+    config = SimConfig(agents=args.agents, ticks=args.ticks, boundary=args.boundary)
     rng = as_generator(args.seed)
     if args.tree:
         trees = [parse_tree(args.tree)] * args.batch
@@ -77,6 +79,7 @@ def main() -> None:
     print(f"import + compile/cache load: {compile_s:.2f} s")
     print(
         f"{args.batch} swarms ({what}) x {args.agents} agents x {args.ticks} ticks, "
+        f"{args.boundary}, "
         f"NUMBA_NUM_THREADS={threads}"
     )
     print(f"wall, best of {args.repeats}: {args.batch / wall:,.0f} swarms/s")
