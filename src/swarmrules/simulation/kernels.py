@@ -736,21 +736,9 @@ def lane_width(n):
 
 @_jit
 def collide(
-    pos,
-    prev,
-    dest,
-    keys,
-    order,
-    lanes,
-    hints,
-    radius,
-    width,
-    height,
-    passes,
-    tolerance,
-    clean,
+    pos, prev, dest, keys, order, lanes, hints, radius, width, height, passes, tolerance, clean,
     period=None,
-):
+):  # fmt: skip
     """Carry out the moves from ``prev`` (N, 2) to ``dest`` (2, M) (inside the walls) one
     agent at a time, front first, writing ``pos``. ``clean`` tells that ``prev`` has no
     overlap of ``tolerance`` or more; returns the same for ``pos``. ``lanes`` (3, M) is
@@ -945,21 +933,9 @@ def _run(counts, headings, params, clean, scratch, out):
         )
         was_clean = clean
         clean = collide(
-            cur,
-            prev,
-            dest,
-            keys,
-            order,
-            lanes,
-            hints,
-            radius,
-            width,
-            height,
-            passes,
-            tolerance,
-            clean,
-            period,
-        )
+            cur, prev, dest, keys, order, lanes, hints, radius, width, height, passes,
+            tolerance, clean, period,
+        )  # fmt: skip
         if was_clean and counts[RANDOM] == 0 and _same(prev, cur):
             # A fixed point: without `random` a clean tick is a function of the previous
             # frame alone (``hints`` change no result), so every later frame repeats
