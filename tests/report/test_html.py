@@ -6,6 +6,7 @@ import re
 
 import pytest
 
+from swarmrules.metrics import CHANNELS
 from swarmrules.report import write_report
 from swarmrules.report.html import FIGURES, animation_data, render_figures, render_html
 
@@ -57,7 +58,11 @@ def test_animation_data_is_inline_json(written, stochastic_case):
 def test_page_shows_verdict_and_alternatives(written, record):
     _, _, page = written
     assert '<span class="badge' in page and record["verdict"] in page
-    assert page.count("<tr>") == 1 + len(record["alternatives"])
+    # the alternatives table, then the channels table (a header and one row per channel)
+    assert page.count("<tr>") == 1 + len(record["alternatives"]) + 1 + len(CHANNELS)
+    assert "Which channels are reproduced" in page
+    for c in record["fidelity"]["channels"]:
+        assert f'<td>{c["channel"]}</td><td class="num">{100 * c["share"]:.1f}%</td>' in page
     for alt in record["alternatives"]:
         assert f"<code>{alt['tree']}</code>" in page
     assert 'id="play-button"' in page and 'id="frame-slider"' in page
@@ -86,7 +91,11 @@ def test_extract_writes_the_report(cli, small_obs, tmp_path):
     code, stdout, err = cli("extract", small_obs, "--json", "-o", out, *args)
     assert code == 0, err
     record = json.loads(stdout)
-    assert record["verdict"] == "unique" or record["verdict"].startswith("ambiguous between")
+    # a 3-generation search may miss: then the verdict must say so
+    good = record["fidelity"]["level"] in ("exact", "faithful")
+    assert (record["verdict_kind"] == "no good fit") == (not good)
+    assert good or record["verdict"] == "no good fit"
+    assert not good or record["verdict"] == "unique" or record["verdict"].startswith("ambiguous")
     assert record["alternatives"][0]["tree"] == record["tree"]
     assert record["confidence"]["seeds"] == 4
     assert record["report"] == str(out / "report.html")
