@@ -59,6 +59,7 @@ from swarmrules.video.videoio import (
 __all__ = ["TrackOptions", "TrackResult", "DetectionModel", "track_video"]
 
 SAMPLE_BYTES = 64e6  # memory for the sample frames of the first pass
+CACHE_BYTES = 1e9  # videos up to this many bytes of grey frames are decoded only once
 OVERLAP = 0.8  # split centres nearer than this many agent diameters: agents overlap
 
 
@@ -422,17 +423,17 @@ def _overlapping(centres: np.ndarray, area: float, model: DetectionModel) -> np.
     return gap.min(axis=1) < OVERLAP * 2.0 * math.sqrt(model.agent_area / math.pi)
 
 
-def _first_pass(
-    path: Path, opts: TrackOptions, luma: bool
-) -> tuple[np.ndarray, int, float, list[str]]:
-    """(samples, frames, fps, warnings) with the frame rate settled."""
+def _first_pass(path: Path, opts: TrackOptions, luma: bool):
+    """(samples, frames, fps, warnings, every frame or None) with the frame rate settled."""
     warnings: list[str] = []
     probe, _ = open_capture(path)
     size = (int(probe.get(cv2.CAP_PROP_FRAME_WIDTH)), int(probe.get(cv2.CAP_PROP_FRAME_HEIGHT)))
     probe.release()
     per_frame = max(size[0] * size[1], 1)
     max_samples = int(min(opts.max_samples, max(8, SAMPLE_BYTES // per_frame)))
-    samples, frames, file_fps, announced = read_samples(path, max_samples, luma, opts.max_frames)
+    samples, frames, file_fps, announced, cache = read_samples(
+        path, max_samples, luma, opts.max_frames, CACHE_BYTES
+    )
     if frames < 2:
         raise InputError(f"{path} has only {frames} frame; tracking needs at least 2")
     if announced > 0 and frames < 0.9 * min(announced, opts.max_frames or announced):
@@ -443,7 +444,18 @@ def _first_pass(
     fps = opts.fps or file_fps
     if not math.isfinite(fps):
         raise InputError(f"{path} does not say its frame rate; pass --fps")
-    return samples, frames, fps, warnings
+    return samples, frames, fps, warnings, cache
+
+
+def _frames_again(path: Path, rows: slice, cols: slice, luma: bool, cache: list | None):
+    """The second pass: the frames kept by the first (each let go once used), or the file
+    decoded again."""
+    if cache is None:
+        yield from iter_gray_frames(path, rows, cols, luma)
+        return
+    for f in range(len(cache)):
+        frame, cache[f] = cache[f], None
+        yield frame[rows, cols]
 
 
 def track_video(
@@ -459,7 +471,7 @@ def track_video(
     path = check_video_file(path)
     sidecar, record = read_sidecar(path)
     luma = luma_works(path)
-    samples, frames, fps, warnings = _first_pass(path, opts, luma)
+    samples, frames, fps, warnings, cache = _first_pass(path, opts, luma)
     full_bg = bgm.median_background(samples)
     cal, cal_warnings = calibrate(
         full_bg.shape, full_bg, roi=opts.roi, arena=opts.arena, scale=opts.scale, sidecar=sidecar
@@ -473,7 +485,7 @@ def track_video(
     linker = Linker(model.count, model.gate)
     looks = _Looks(model, frames) if model.drift else None
     tracked = []
-    for f, frame in enumerate(iter_gray_frames(path, rows, cols, luma)):
+    for f, frame in enumerate(_frames_again(path, rows, cols, luma, cache)):
         if opts.max_frames is not None and f >= opts.max_frames:
             break
         mask = bgm.agent_mask(frame, model.trigger, model.polarity, model.offset(frame))

@@ -115,29 +115,44 @@ def _gray(frame: np.ndarray) -> np.ndarray:
 
 
 def read_samples(
-    path: Path, max_samples: int, luma: bool = False, limit: int | None = None
-) -> tuple[np.ndarray, int, float, int]:
+    path: Path,
+    max_samples: int,
+    luma: bool = False,
+    limit: int | None = None,
+    cache_bytes: float = 0.0,
+) -> tuple[np.ndarray, int, float, int, list | None]:
     """First pass over a video: evenly spaced grey frames, without knowing its length.
 
     Keeps every ``stride``-th frame and doubles the stride (dropping every other kept
     frame) whenever more than ``max_samples`` are held, so at the end between
     max_samples/2 and max_samples frames spread over the whole video remain.
-    Reads at most ``limit`` frames (None: all).
-    Returns (samples (k, h, w) uint8, frames read, fps or NaN, announced frame count).
+    Reads at most ``limit`` frames (None: all). While the frames read fit in
+    ``cache_bytes`` all of them are kept too, so that a short video is decoded once
+    (decoding is most of the tracker's time); the samples are the same either way.
+    Returns (samples (k, h, w) uint8, frames read, fps or NaN, announced frame count,
+    every frame or None when they did not fit).
     """
     cap, fps = open_capture(path, luma)
     announced = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
     kept: list[np.ndarray] = []
-    stride, n = 1, 0
+    cache: list[np.ndarray] | None = [] if cache_bytes > 0 else None
+    stride, n, held = 1, 0, 0
     try:
         while limit is None or n < limit:
-            if n % stride == 0:
+            if n % stride == 0 or cache is not None:
                 ok, frame = cap.read()
                 if not ok or frame is None:
                     break
-                kept.append(_gray(frame).copy())
-                if len(kept) > max_samples:
-                    kept, stride = kept[::2], stride * 2
+                grey = _gray(frame).copy()
+                if n % stride == 0:
+                    kept.append(grey)
+                    if len(kept) > max_samples:
+                        kept, stride = kept[::2], stride * 2
+                if cache is not None:
+                    cache.append(grey)
+                    held += grey.nbytes
+                    if held > cache_bytes:
+                        cache = None
             elif not cap.grab():  # decodes without the colour conversion
                 break
             n += 1
@@ -145,7 +160,7 @@ def read_samples(
         cap.release()
     if n == 0:
         raise InputError(f"cannot read {path}: no frame could be decoded (corrupt file?)")
-    return np.stack(kept), n, fps, announced
+    return np.stack(kept), n, fps, announced, cache
 
 
 def _reader(path, rows, cols, out: queue.Queue, stop: threading.Event, luma: bool):
