@@ -54,9 +54,13 @@ def clean_frames(areas: list[np.ndarray], count: int) -> tuple[np.ndarray, float
     the area is NaN when no frame has ``count`` blobs."""
     tops = [np.sort(a)[::-1] for a in areas]
     apart = [t[:count] for t in tops if t.size >= count and t[0] <= 1.6 * t[count - 1]]
-    if not apart:
-        return np.zeros(len(areas), dtype=bool), math.nan
-    area = float(np.median(np.concatenate(apart)))
+    if apart:
+        area = float(np.median(np.concatenate(apart)))
+    else:  # agents always touch (rows of robots): the blobs' total over the count
+        totals = [t[t >= 0.05 * t[0]].sum() / count for t in tops if t.size]
+        if not totals:
+            return np.zeros(len(areas), dtype=bool), math.nan
+        area = float(np.median(totals))
     for _ in range(2):  # the area of the clean frames' lone agents only
         clean = np.array([_consistent(t, area, count) for t in tops])
         lone = [t[np.abs(t / area - 1.0) < 0.35] for t, c in zip(tops, clean, strict=True) if c]
