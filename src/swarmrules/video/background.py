@@ -68,7 +68,7 @@ def frame_offsets(frames: np.ndarray, background: np.ndarray, step: int = 8) -> 
     sub-grid of every ``step``-th pixel (agents are a small minority of pixels), whole
     grey levels. Cameras change their exposure or gain during a video; this is the shift."""
     sub = frames[:, ::step, ::step].astype(np.int16) - background[::step, ::step].astype(np.int16)
-    return np.median(sub.reshape(sub.shape[0], -1), axis=1)
+    return np.rint(np.median(sub.reshape(sub.shape[0], -1), axis=1))
 
 
 def noise_sigma(samples: np.ndarray, background: np.ndarray) -> float:

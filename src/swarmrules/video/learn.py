@@ -64,9 +64,10 @@ def clean_frames(areas: list[np.ndarray], count: int) -> tuple[np.ndarray, float
     for _ in range(2):  # the area of the clean frames' lone agents only
         clean = np.array([_consistent(t, area, count) for t in tops])
         lone = [t[np.abs(t / area - 1.0) < 0.35] for t, c in zip(tops, clean, strict=True) if c]
-        if not lone:
+        lone = np.concatenate(lone) if lone else np.zeros(0)
+        if lone.size == 0:
             break
-        area = float(np.median(np.concatenate(lone)))
+        area = float(np.median(lone))
     return clean, area
 
 
