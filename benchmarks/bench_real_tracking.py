@@ -36,8 +36,11 @@ def main() -> None:
     from swarmrules.video.evaluate import score_reference
     from swarmrules.video.reference_data import fetch_member, reference_trajectories
 
-    video = fetch_member("test_B.avi")
-    reference, body = reference_trajectories()
+    try:
+        video = fetch_member("test_B.avi")
+        reference, body = reference_trajectories()
+    except OSError as exc:
+        raise SystemExit(f"error: cannot fetch idtracker.ai's test data: {exc}") from None
     best, result = np.inf, None
     for _ in range(args.repeats):
         t0 = time.perf_counter()

@@ -20,7 +20,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 # the speed benchmarks; the accuracy studies (bench_video_extraction.py, bench_verdict.py)
 # take minutes and are run by hand, see the README
-SPEED_SCRIPTS = ("bench_tracking.py", "bench_paper.py")
+SPEED_SCRIPTS = ("bench_tracking.py", "bench_real_tracking.py", "bench_paper.py")
 
 THROUGHPUT = """
 import json, time, numpy as np
