@@ -103,14 +103,21 @@ def sim_config(w: dict) -> SimConfig:
     )
 
 
-def camera(ticks: np.ndarray, k: int) -> np.ndarray:
-    """(T k + 1, N, 2) positions at k frames per tick, linear between ticks."""
+def camera(ticks: np.ndarray, k: int, period: float | None = None) -> np.ndarray:
+    """(T k + 1, N, 2) positions at k frames per tick, linear between ticks; on a torus
+    of side ``period`` along the shortest way, wrapped (a camera sees an agent leave on
+    one side and come back on the other, not sweep across the arena)."""
     if k == 1:
         return ticks
     a, b = ticks[:-1], ticks[1:]
+    d = b - a
+    if period is not None:
+        d = d - period * np.round(d / period)
     f = (np.arange(k) / k)[None, :, None, None]
-    inner = a[:, None] + f * (b - a)[:, None]
-    return np.concatenate([inner.reshape(-1, *ticks.shape[1:]), ticks[-1:]])
+    inner = (a[:, None] + f * d[:, None]).reshape(-1, *ticks.shape[1:])
+    if period is not None:
+        inner = np.mod(inner, period)
+    return np.concatenate([inner, ticks[-1:]])
 
 
 def write_observation(path: Path, pos_m: np.ndarray, w: dict) -> tuple[Path, dict]:
@@ -169,9 +176,9 @@ def run_target(i: int, seed: int, max_agents: int, search: SearchConfig, tmp: Pa
     w = draw_world(rng, max_agents)
     cfg = sim_config(w)
     truth = observe(tree, cfg, int(rng.integers(2**31)))
-    path, opts = write_observation(
-        tmp / f"obs{i}", camera(truth.positions, w["frames_per_tick"]), w
-    )
+    period = w["arena"] if w["boundary"] == "periodic" else None
+    frames = camera(truth.positions, w["frames_per_tick"], period)
+    path, opts = write_observation(tmp / f"obs{i}", frames, w)
     factor = w["px_per_m"] if w["unit"] == "px" else UNITS[w["unit"]]
     t0 = time.perf_counter()
     known = extract(dataclasses.replace(truth, world=None), search, cfg)
@@ -235,13 +242,58 @@ def summarise(records: list[dict]) -> dict:
     }
 
 
+def overhead(targets: int, seed: int) -> dict:
+    """Seconds that inferring the world adds to an extraction at 20 agents (paper's
+    world, 10 frames per tick, CSV in mm): world inference, and the whole extraction in
+    the inferred world against the search alone in the known world."""
+    search, cfg = SearchConfig(), SimConfig()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for i in range(targets):
+            rng = np.random.default_rng([seed, 1000 + i])
+            tree = random_tree(rng, 3)
+            truth = observe(tree, cfg, int(rng.integers(2**31)))
+            w = {"unit": "mm", "arena": 8.0, "tick": 1.0, "frames_per_tick": 10}
+            w |= {"format": "csv", "px_per_m": 1.0, "fps_in_file": False}
+            path, opts = write_observation(Path(tmp) / f"t{i}", camera(truth.positions, 10), w)
+            traj = read_trajectory(path, **opts)
+            t0 = time.perf_counter()
+            known = extract(dataclasses.replace(truth, world=None), search, cfg)
+            t1 = time.perf_counter()
+            found = extract_in_world(traj, search)
+            t2 = time.perf_counter()
+            same = known.tree.canonical == found.result.tree.canonical
+            if i == 0:
+                continue  # the first pair compiles the kernels: not timed
+            rows.append((t1 - t0, t2 - t1, found.infer_seconds, same))
+    a = np.array(rows, dtype=float)
+    return {
+        "targets": len(rows),
+        "search_known_world_s": float(a[:, 0].mean()),
+        "extraction_inferred_world_s": float(a[:, 1].mean()),
+        "infer_world_s": float(a[:, 2].mean()),
+        "added_s_mean": float((a[:, 1] - a[:, 0]).mean()),
+        "added_s_max": float((a[:, 1] - a[:, 0]).max()),
+        "same_tree": int(a[:, 3].sum()),
+    }
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--targets", type=int, default=50, help="number of random worlds (50)")
     p.add_argument("--seed", type=int, default=0, help="seed of the worlds (0)")
     p.add_argument("--max-agents", type=int, default=100, help="agents drawn in 8..N (100)")
     p.add_argument("-o", "--output", help="folder for records.json and summary.json")
+    p.add_argument(
+        "--overhead",
+        type=int,
+        metavar="N",
+        help="instead: time the world's inference on N swarms of 20 agents",
+    )
     args = p.parse_args(argv)
+    if args.overhead:
+        print(json.dumps(overhead(args.overhead, args.seed), indent=2))
+        return 0
     search = SearchConfig()
     records = []
     with tempfile.TemporaryDirectory() as tmp:
