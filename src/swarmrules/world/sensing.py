@@ -16,10 +16,9 @@ from swarmrules.trees import ACTIONS, Tree
 __all__ = ["fit_sensing", "SENSING_GRID", "SensingFit"]
 
 # candidate ranges, edge to edge, in body lengths (the benchmark's worlds span 0.2 to 3)
-SENSING_GRID = tuple(np.geomspace(0.15, 4.0, 13))
+SENSING_GRID = tuple(np.geomspace(0.15, 4.0, 9))
 TREES = 2  # best trees (with `separation`, and turned into it) whose range is fitted
-REFINE = 4  # extra ranges tried between a tree's best grid range and its neighbours
-REFINED = 3  # trees refined so: the best on the grid
+REFINE = 4  # extra ranges tried between the best grid range and its neighbours
 _TIE = 0.02  # scores within 2% of the best (and 1e-9) count as equally good
 _SEPARATION = ACTIONS.index("separation")
 
@@ -27,7 +26,7 @@ _SEPARATION = ACTIONS.index("separation")
 @dataclasses.dataclass(frozen=True)
 class SensingFit:
     """sensing: edge to edge (model units); low/high: the ranges scoring within the
-    tie of the best; tree/fitness: the best tree at that range; tried: scores computed."""
+    tie of the best; tree/fitness: the best tree at that range; tried: ranges scored."""
 
     sensing: float
     low: float
@@ -81,20 +80,18 @@ def fit_sensing(result: ExtractionResult, obs: Trajectory) -> SensingFit | None:
     trees = _candidates(result)
     if not trees or result.normaliser is None:
         return None
-    grid = np.array(SENSING_GRID) * 2 * result.sim.radius
+    body = 2 * result.sim.radius
+    grid = np.array(SENSING_GRID) * body
     scores = _scores(result, obs, trees, grid)
-    # per tree: the ranges tried and their scores
-    points = {j: (list(grid), list(scores[:, j])) for j in range(len(trees))}
-    for j in np.argsort(scores.min(axis=0), kind="stable")[:REFINED]:  # the best trees
-        i = int(np.argmin(scores[:, j]))
-        lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-        extra = np.geomspace(lo, hi, REFINE + 2)[1:-1]
-        points[j][0].extend(extra)
-        points[j][1].extend(_scores(result, obs, [trees[j]], extra)[:, 0])
-    j = min(points, key=lambda k: min(points[k][1]))
-    rs, sc = np.array(points[j][0]), np.array(points[j][1])
-    best = float(sc.min())
-    tied = rs[sc <= best + max(1e-9, _TIE * abs(best))]
+    i = int(np.argmin(scores.min(axis=1)))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    extra = np.geomspace(lo, hi, REFINE + 2)[1:-1]
+    ranges = np.concatenate([grid, extra])
+    scores = np.concatenate([scores, _scores(result, obs, trees, extra)])
+    best = scores.min(axis=1)
+    b = float(best.min())
+    tied = ranges[best <= b + max(1e-9, _TIE * abs(b))]
     low, high = float(tied.min()), float(tied.max())
-    tried = sum(len(p[1]) for p in points.values())
-    return SensingFit(float(np.sqrt(low * high)), low, high, trees[j], best, tried)
+    k = int(np.argmin(best))
+    j = int(np.argmin(scores[k]))
+    return SensingFit(float(np.sqrt(low * high)), low, high, trees[j], b, len(ranges))
