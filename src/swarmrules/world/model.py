@@ -56,7 +56,8 @@ def model_config(world: World, base: SimConfig | None = None) -> SimConfig:
 def to_model(world: World, ticked: Trajectory) -> tuple[Trajectory, SimConfig]:
     """(the observation on its ticks in model units, the model's SimConfig)."""
     s = model_scale(world)
-    sim = model_config(world)
+    base = SimConfig(agents=ticked.agents, ticks=ticked.frames - 1)  # checked as a whole
+    sim = model_config(world, base)
     pos = (ticked.positions - np.asarray(world.origin)) * s
     if world.boundary.value == "periodic":
         pos = np.mod(pos, np.asarray(sim.arena))
