@@ -34,10 +34,10 @@ def sim_boundary() -> bool:
     return "boundary" in {f.name for f in dataclasses.fields(SimConfig)}
 
 
-def model_config(world: World, base: SimConfig | None = None) -> SimConfig:
-    """The SimConfig of ``world`` in model units (agents/ticks from ``base``)."""
+def model_config(world: World, agents: int = 20, ticks: int = 100) -> SimConfig:
+    """The SimConfig of ``world`` in model units, validated as a whole."""
     s = model_scale(world)
-    base = base or SimConfig()
+    base = SimConfig()
     extra = {}
     if sim_boundary():
         extra["boundary"] = world.boundary.value
@@ -49,6 +49,8 @@ def model_config(world: World, base: SimConfig | None = None) -> SimConfig:
         speed=float(world.speed.value) * float(world.tick.value) * s,
         tick=1.0,
         sensing=float(world.sensing.value) * s,
+        agents=agents,
+        ticks=ticks,
         **extra,
     )
 
@@ -56,8 +58,7 @@ def model_config(world: World, base: SimConfig | None = None) -> SimConfig:
 def to_model(world: World, ticked: Trajectory) -> tuple[Trajectory, SimConfig]:
     """(the observation on its ticks in model units, the model's SimConfig)."""
     s = model_scale(world)
-    base = SimConfig(agents=ticked.agents, ticks=ticked.frames - 1)  # checked as a whole
-    sim = model_config(world, base)
+    sim = model_config(world, agents=ticked.agents, ticks=ticked.frames - 1)
     pos = (ticked.positions - np.asarray(world.origin)) * s
     if world.boundary.value == "periodic":
         pos = np.mod(pos, np.asarray(sim.arena))
