@@ -15,7 +15,11 @@ from swarmrules.world.model import model_scale, to_model
 from swarmrules.world.record import World
 from swarmrules.world.sensing import fit_sensing
 
-__all__ = ["WorldExtraction", "extract_in_world"]
+__all__ = ["WorldExtraction", "extract_in_world", "MARGIN"]
+
+# a tree found by the sensing fit replaces the search's only when it scores this much
+# better: among many (tree, range) pairs a noisy one can beat the true tree by chance
+MARGIN = 0.05
 
 
 @dataclass
@@ -38,7 +42,8 @@ def _sensing_confidence(low: float, high: float) -> str:
 def _fit(result: ExtractionResult, obs: Trajectory, world: World):
     """(result, world) with the sensing range fitted, when the tree senses at a range."""
     fit = fit_sensing(result, obs)
-    if fit is None or fit.fitness >= result.fitness and fit.tree != result.tree:
+    worse = fit is not None and fit.fitness >= (1 - MARGIN) * result.fitness
+    if fit is None or worse and fit.tree != result.tree:
         # the best tree does not sense at a range: its score does not depend on it
         how = "not identifiable: the tree has no separation; default one body length"
         return result, world.with_sensing(world.sensing.value, how, "none")
