@@ -16,6 +16,8 @@ from swarmrules.cli.main import main
 SMALL = ["--targets", "4", "--population", "6", "--generations", "2", "--leaves", "2"]
 SMALL += ["--agents", "5", "--ticks", "15", "--batch", "1", "--workers", "1"]
 DASK_TIMEOUT = "3"
+# enough targets that a run cannot finish between its first record and the kill
+KILLED = ["--targets", "12", *SMALL[2:]]
 
 
 def one_error_line(err: str) -> str:
@@ -134,7 +136,7 @@ def run_and_kill(capfd, scheduler, out, victim: str) -> tuple[int, str]:
     try:
         kill_after_first_record(out, w if victim == "worker" else scheduler)
         address = scheduler.args_address
-        return run_cli(capfd, "benchmark", *SMALL[:-2], "--scheduler", address, "-o", out)
+        return run_cli(capfd, "benchmark", *KILLED[:-2], "--scheduler", address, "-o", out)
     finally:
         stop(w)
 
@@ -154,9 +156,9 @@ def test_scheduler_killed_one_line_then_resume_equals_local(
     code, err = run_and_kill(capfd, scheduler, out, "scheduler")
     assert code == 2 and "lost the Dask scheduler" in one_error_line(err)
     saved = len(list((out / "records").iterdir()))
-    assert 1 <= saved < 4
-    assert main(["benchmark", *SMALL, "-o", str(out)]) == 0  # resumed, here locally
-    assert main(["benchmark", *SMALL, "-o", str(reference)]) == 0
+    assert 1 <= saved < 12
+    assert main(["benchmark", *KILLED, "-o", str(out)]) == 0  # resumed, here locally
+    assert main(["benchmark", *KILLED, "-o", str(reference)]) == 0
     for name in sorted(os.listdir(reference / "records")):
         mine = json.loads((out / "records" / name).read_text())
         theirs = json.loads((reference / "records" / name).read_text())

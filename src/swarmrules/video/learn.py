@@ -61,6 +61,8 @@ def clean_frames(areas: list[np.ndarray], count: int) -> tuple[np.ndarray, float
         if not totals:
             return np.zeros(len(areas), dtype=bool), math.nan
         area = float(np.median(totals))
+        if _no_lone_agent(tops, area):  # a count far above what the video shows
+            return np.zeros(len(areas), dtype=bool), math.nan
     for _ in range(2):  # the area of the clean frames' lone agents only
         clean = np.array([_consistent(t, area, count) for t in tops])
         lone = [t[np.abs(t / area - 1.0) < 0.35] for t, c in zip(tops, clean, strict=True) if c]
@@ -69,6 +71,13 @@ def clean_frames(areas: list[np.ndarray], count: int) -> tuple[np.ndarray, float
             break
         area = float(np.median(lone))
     return clean, area
+
+
+def _no_lone_agent(tops: list[np.ndarray], area: float) -> bool:
+    """Whether no blob of any frame would hold a single agent: then the count is a
+    multiple of what the video shows (touching animals or robots leave some apart)."""
+    wholes = [np.rint(t[t >= 0.4 * area] / area) for t in tops]
+    return bool(np.concatenate(wholes).min(initial=2) >= 2)
 
 
 def _consistent(areas: np.ndarray, area: float, count: int) -> bool:

@@ -208,6 +208,11 @@ def learn_model(
     """The detection model from (k, h, w) uint8 samples and their (h, w) median."""
     sigma = bgm.noise_sigma(samples, background)
     surface = bgm.lighting_surface(background)
+    if opts.count and opts.count > 0.907 * background.size / MIN_BLOB:
+        raise InputError(  # not even agents of the smallest blob fit: refuse before learning
+            f"--count {opts.count} agents of at least {MIN_BLOB:g} px do not fit in the"
+            f" {background.size} px frame of {path}"
+        )
     if opts.count and not (opts.threshold or opts.agent_area or opts.area):
         return _learn_counted(samples, background, surface, sigma, opts, path)
     polarity, t0 = _polarity_and_threshold(samples, background, surface, sigma, opts, path)
