@@ -68,3 +68,26 @@ def test_extract_from_video(cli, tmp_path):
     assert tracked.dt == 0.1 and tracked.frames == 201
     com = tracked.positions[::10].mean(axis=1) - truth.positions.mean(axis=1)
     assert np.linalg.norm(com, axis=1).max() < 0.02  # the centre of mass, identity-free
+
+
+def test_the_simulated_world_travels_with_its_video(cli, tmp_path):
+    """simulate's world settings go into the render sidecar and back out of the tracker,
+    so `extract VIDEO` takes them as the file's, not as inferred."""
+    obs, video, tracked = tmp_path / "o.npz", tmp_path / "o.mp4", tmp_path / "t.npz"
+    world = ("--speed", 0.5, "--tick", 2, "--radius", 0.2, "--sensing", 0.3)
+    argv = ("simulate", "NE R", "--agents", 6, "--ticks", 6, *world, "-o", obs)
+    assert cli(*argv, "--video", video)[0] == 0
+    sidecar = json.loads((tmp_path / "o.mp4.json").read_text())
+    assert sidecar["world"] == {
+        "tick": 2.0,
+        "speed": 0.5,
+        "radius": 0.2,
+        "sensing": 0.3,
+        "boundary": "walls",
+    }
+    sidecar["world"] |= {"speed": "fast", "tick": -1.0}  # the sidecar is not trusted
+    (tmp_path / "o.mp4.json").write_text(json.dumps(sidecar))
+    code, _, err = cli("track", video, "-o", tracked)
+    assert code == 0, err
+    back = read_trajectory(tracked)
+    assert back.world == {"radius": 0.2, "sensing": 0.3, "boundary": "walls"}

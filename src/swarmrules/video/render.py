@@ -298,6 +298,7 @@ def render_video(
             "radius_m": opts.radius,
             "tree": traj.tree,
             "seed": traj.seed,
+            "world": traj.world,  # the simulation's settings travel with its video
             "render": dataclasses.asdict(opts) | {"codec": fourcc, "fps": fps},
         }
         sidecar = write_sidecar(path, final_cal, extra)

@@ -31,6 +31,7 @@ import numpy as np
 
 from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory, resample
+from swarmrules.observation.formats import BOUNDARIES, WORLD_NUMBERS
 from swarmrules.video import background as bgm
 from swarmrules.video.appearance import FEATURES, describe
 from swarmrules.video.calibration import Calibration, calibrate, roi_slices
@@ -192,6 +193,23 @@ class TrackResult:
     warnings: list[str] = field(default_factory=list)
     headings: np.ndarray | None = None  # (frames, n) radians in the image (NaN: unknown)
     identities: IdentityResult | None = None  # fragments and the appearance model
+
+
+def _sidecar_world(record: dict) -> dict | None:
+    """The world settings a render sidecar carries (tick, speed, ... of the simulation
+    it drew), keeping only well-formed values: the sidecar is untrusted JSON."""
+    world = record.get("world")
+    if not isinstance(world, dict):
+        return None
+    out = {
+        k: float(v)
+        for k, v in world.items()
+        if k in WORLD_NUMBERS and isinstance(v, int | float) and not isinstance(v, bool)
+        if math.isfinite(v) and v > 0
+    }
+    if world.get("boundary") in BOUNDARIES:
+        out["boundary"] = world["boundary"]
+    return out or None
 
 
 def _json_num(v: float):
@@ -634,6 +652,7 @@ def _result(path, pixels, fps, cal, model, record, opts, warnings, timing, cross
         seed=seed if isinstance(seed, int) and not isinstance(seed, bool) else None,
         scale=cal.scale,
         meta={"source": "video", "path": str(path), "tracking": summary},
+        world=_sidecar_world(record),
         # the image's y axis points down, the model's up: angles change sign
         headings=None if heading is None else -heading,
     )
