@@ -28,8 +28,9 @@ from swarmrules.cli.outputs import check_output_dir
 from swarmrules.cli.track_cmd import add_track_options, run_tracker, summary_lines, track_options
 from swarmrules.config import VIDEO_START_NOISE, SearchConfig
 from swarmrules.observation import detect_format, locked_folder, write_trajectory
-from swarmrules.observation.formats import npz_shape
+from swarmrules.observation.formats import WORLD_NUMBERS, npz_shape
 from swarmrules.report import assess, write_report
+from swarmrules.report.html import FIGURES
 from swarmrules.search.extract import first_batch
 from swarmrules.search.memory import check_extraction
 from swarmrules.world import extract_in_world
@@ -110,7 +111,6 @@ def search_config(args: argparse.Namespace, *, video: bool = False) -> SearchCon
     )
 
 
-FIGURES = ("tree", "snapshots", "learning_curve", "metrics", "alternatives")  # report/html.py
 OUTPUT_FILES = ("result.json", "observation.npz", "tracked.npz", "report.html")
 OUTPUT_FILES += tuple(f"{name}.png" for name in FIGURES)
 
@@ -212,10 +212,8 @@ def _placed(traj, world):
 def _world_settings(world) -> dict:
     """The world as a swarmrules .npz stores it, so `extract observation.npz` runs in
     the same world (in the file's units)."""
-    out = {name: float(getattr(world, name).value) for name in ("tick", "speed", "radius")}
-    out["sensing"] = float(world.sensing.value)
-    out["boundary"] = str(world.boundary.value)
-    return out
+    out = {name: float(getattr(world, name).value) for name in WORLD_NUMBERS}
+    return out | {"boundary": str(world.boundary.value)}
 
 
 def _write_outputs(out: Path, traj, record: dict, judged=None) -> None:
