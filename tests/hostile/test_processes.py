@@ -16,8 +16,10 @@ from swarmrules.cli.main import main
 SMALL = ["--targets", "4", "--population", "6", "--generations", "2", "--leaves", "2"]
 SMALL += ["--agents", "5", "--ticks", "15", "--batch", "1", "--workers", "1"]
 DASK_TIMEOUT = "3"
-# enough targets that a run cannot finish between its first record and the kill
-KILLED = ["--targets", "12", *SMALL[2:]]
+# enough work (12 targets of about 0.3 s each) that a run cannot finish between its first
+# record and the kill; the SMALL targets took milliseconds once numba was warm
+KILLED = ["--targets", "12", "--population", "30", "--generations", "4", "--leaves", "3"]
+KILLED += ["--agents", "20", "--ticks", "400", "--batch", "1", "--workers", "1"]
 
 
 def one_error_line(err: str) -> str:
