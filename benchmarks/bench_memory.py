@@ -7,6 +7,11 @@ Prints, per command, the exit status, the peak resident memory, the wall time an
 within seconds.
 
     .venv/bin/python benchmarks/bench_memory.py [--frames N] [--agents N] [--keep DIR]
+        [--extract-args "--generations 1"]
+
+A near-budget case checks the estimate against a real peak: about 90,000 frames fit the
+default 3 GiB budget (`--frames 90000 --extract-args "--generations 1"`; the peak is the
+first generation's batch, so one generation shows it).
 """
 
 from __future__ import annotations
@@ -55,6 +60,7 @@ def main() -> int:
     p.add_argument("--frames", type=int, default=1_000_000, help="frames (default 10^6)")
     p.add_argument("--agents", type=int, default=20, help="agents (default 20)")
     p.add_argument("--keep", help="folder for the trajectory file (default: a temporary one)")
+    p.add_argument("--extract-args", default="", help="more options for extract, one string")
     args = p.parse_args()
     if not Path(TIME).exists():
         sys.exit(f"error: {TIME} is missing; install it with 'apt-get install time'")
@@ -67,7 +73,8 @@ def main() -> int:
         print(f"{args.frames:,} frames x {args.agents} agents: {path} ({size:.0f} MB)")
         exe = str(Path(sys.executable).with_name("swarmrules"))
         commands = {
-            "extract": [exe, "extract", str(path), "-o", str(folder / "result")],
+            "extract": [exe, "extract", str(path), "-o", str(folder / "result")]
+            + args.extract_args.split(),
             "metrics": [exe, "metrics", str(path), "-o", str(folder / "metrics.csv")],
         }
         for name, argv in commands.items():

@@ -9,7 +9,7 @@ from swarmrules.metrics import CHANNELS
 from swarmrules.observation import Trajectory
 from swarmrules.report import assess
 from swarmrules.report.confidence import verdict_kind
-from swarmrules.report.fidelity import channel_shares
+from swarmrules.report.fidelity import _pair_sums, channel_shares
 from swarmrules.search import extract
 
 
@@ -30,6 +30,15 @@ def test_shares_are_hand_computed():
     between = np.sqrt((0.25 + 0.25 + 0.0) / 3)
     assert shares["nn_distance"]["ratio"] == pytest.approx(np.sqrt(nn) / between)
     assert shares["com_y"]["reproduced"] and shares["com_y"]["share"] == 0.0
+
+
+def test_pair_sums_equal_all_pairs_at_once_bit_for_bit():
+    # the run-by-run loop (bounded memory) against the pairs' differences all at once
+    z = np.random.default_rng(3).normal(size=(7, 50, 9))
+    i, j = np.triu_indices(len(z), 1)
+    at_once = ((z[i] - z[j]) ** 2).sum(axis=1)
+    assert np.array_equal(_pair_sums(z), at_once)
+    assert np.array_equal(_pair_sums(z).mean(axis=0), at_once.mean(axis=0))
 
 
 def test_a_planted_target_is_unique_and_its_shares_sum_to_one(stochastic_case):

@@ -88,6 +88,16 @@ def _fidelity_words(to_obs: float, between: float, typical: float, ratio) -> tup
     )
 
 
+def _pair_sums(z: np.ndarray) -> np.ndarray:
+    """Per-channel squared distances (pairs, channels) of every pair i < j of runs z
+    (runs, frames, channels), in ``triu_indices`` order.
+
+    One run against the later ones at a time: the pairs' differences all at once took
+    pairs x frames x channels floats (2.9 GB for 64 runs of 10,000 frames)."""
+    rows = [((z[i + 1 :] - z[i]) ** 2).sum(axis=1) for i in range(len(z) - 1)]
+    return np.concatenate(rows)
+
+
 def channel_shares(observed: np.ndarray, runs: np.ndarray, norm: Normaliser) -> tuple:
     """One dict per metric channel: ``share`` of the observation's squared distance to the
     runs (mean over runs; the shares sum to 1, or are all 0 when the runs reproduce the
@@ -100,8 +110,7 @@ def channel_shares(observed: np.ndarray, runs: np.ndarray, norm: Normaliser) -> 
     n = len(runs)
     between_sq = np.zeros_like(obs_sq)
     if n > 1:
-        i, j = np.triu_indices(n, 1)
-        between_sq = ((z[i] - z[j]) ** 2).sum(axis=1).mean(axis=0)
+        between_sq = _pair_sums(z).mean(axis=0)
     total = float(obs_sq.sum())
     out = []
     for c, name in enumerate(CHANNELS):
