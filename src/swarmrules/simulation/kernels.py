@@ -27,6 +27,8 @@ import math
 import numba
 import numpy as np
 
+from swarmrules.simulation import grid as cells
+
 __all__ = [
     "AGGREGATION",
     "DISPERSION",
@@ -363,11 +365,12 @@ def add_random(cos_h, sin_h, n_r, vx, vy):
 
 
 @_jit
-def desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work, period=None):
+def desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work, period=None, grid=None):
     """Every agent's summed leaf vector at this tick into work rows _VX, _VY, from the
     positions of the n agents in rows _X, _Y (``split_axes``), their totals ``tx``,
     ``ty`` and the action counts of its tree (``tree_counts``). Each action adds its term
-    to every agent in turn, in the fixed order of the sum."""
+    to every agent in turn, in the fixed order of the sum. With a ``grid`` (built from
+    these positions) the pair searches go through it, with the same results."""
     xs = work[_X]
     ys = work[_Y]
     vx = work[_VX]
@@ -378,16 +381,27 @@ def desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work, period=
         seen = (work[_SEEN_X], work[_SEEN_Y], work[_SEEN_N])
         if perc2 == np.inf and period is None:
             others_sums(xs, ys, n, tx, ty, *seen)
-        else:
+        # (two branches: numba prunes a lone `is None` test only, not one in an `or`)
+        elif grid is None:  # noqa: SIM114
             seen_sums(xs, ys, n, perc2, *seen, period)
+        elif perc2 == np.inf:  # on a torus every minimum image: no grid helps
+            seen_sums(xs, ys, n, perc2, *seen, period)
+        else:
+            seen_sums_grid(xs, ys, n, perc2, *seen, period, grid)
         add_aggregation(xs, ys, *seen, counts[AGGREGATION], counts[DISPERSION], vx, vy)
     if counts[SEPARATION] > 0:
         sep = (work[_SEP_X], work[_SEP_Y])
-        separation_sums(xs, ys, n, d_sense2, *sep, period)
+        if grid is None:
+            separation_sums(xs, ys, n, d_sense2, *sep, period)
+        else:
+            separation_sums_grid(xs, ys, n, d_sense2, *sep, period, grid)
         add_separation(*sep, counts[SEPARATION], vx, vy)
     if counts[CLUSTERING] > 0:
         near = (work[_NEAR_D2], work[_NEAR_X], work[_NEAR_Y])
-        nearest(xs, ys, n, perc2, *near, period)
+        if grid is None:
+            nearest(xs, ys, n, perc2, *near, period)
+        else:
+            nearest_grid(xs, ys, n, perc2, *near, period, grid)
         add_clustering(*near, counts[CLUSTERING], vx, vy)
     if counts[RANDOM] > 0:
         add_random(cos_h, sin_h, counts[RANDOM], vx, vy)
@@ -667,7 +681,7 @@ def _overlapped(xs, ys, i, x, y, reach2, hint, find, period):
 
 
 @_inline
-def _move_agent(xs, ys, times, hints, dest, i, radius, width, height, period):
+def _move_agent(xs, ys, times, hints, dest, i, radius, width, height, period, grid):
     """Carry out agent i's move from (xs[i], ys[i]) to (dest[0, i], dest[1, i])
     (inside the walls; on a torus, not yet wrapped: the agent lands on its wrapped
     image).
@@ -676,7 +690,7 @@ def _move_agent(xs, ys, times, hints, dest, i, radius, width, height, period):
     first contact, then slides along the tangent of the disc touched for the rest of its
     displacement, if the end of that slide is free. ``hints`` (2, N) keeps the agents
     that stopped it last time, to be tried first (they speed the searches up without
-    changing their results)."""
+    changing their results). With a ``grid`` its searches go through the grid instead."""
     reach2 = (2.0 * radius) ** 2
     ax = xs[i]
     ay = ys[i]
@@ -684,10 +698,17 @@ def _move_agent(xs, ys, times, hints, dest, i, radius, width, height, period):
     ey = dest[1, i] - ay
     if ex == 0.0 and ey == 0.0:
         return
-    if _overlapped(xs, ys, i, dest[0, i], dest[1, i], reach2, hints[0, i], False, period) < 0:
+    if grid is None:
+        free = _overlapped(xs, ys, i, dest[0, i], dest[1, i], reach2, hints[0, i], False, period)
+    else:
+        free = _grid_overlap(xs, ys, i, dest[0, i], dest[1, i], reach2, grid, period)
+    if free < 0:
         _land(xs, ys, i, dest[0, i], dest[1, i], period)
         return
-    lam, hit = _first_contact(xs, ys, times, i, ax, ay, ex, ey, reach2, hints[0, i], period)
+    if grid is None:
+        lam, hit = _first_contact(xs, ys, times, i, ax, ay, ex, ey, reach2, hints[0, i], period)
+    else:
+        lam, hit = _grid_contact(xs, ys, i, ax, ay, ex, ey, reach2, grid, period)
     if hit < 0:  # overlapping already at the start, and moving away: go on
         _land(xs, ys, i, dest[0, i], dest[1, i], period)
         return
@@ -708,7 +729,10 @@ def _move_agent(xs, ys, times, hints, dest, i, radius, width, height, period):
         return
     sx = _place(px + rx - into * nx, radius, width - radius, period, 0)
     sy = _place(py + ry - into * ny, radius, height - radius, period, 1)
-    block = _overlapped(xs, ys, i, sx, sy, reach2, hints[1, i], True, period)
+    if grid is None:
+        block = _overlapped(xs, ys, i, sx, sy, reach2, hints[1, i], True, period)
+    else:
+        block = _grid_overlap(xs, ys, i, sx, sy, reach2, grid, period)
     if block < 0:
         xs[i] = sx
         ys[i] = sy
@@ -737,7 +761,7 @@ def lane_width(n):
 @_jit
 def collide(
     pos, prev, dest, keys, order, lanes, hints, radius, width, height, passes, tolerance, clean,
-    period=None,
+    period=None, grid=None,
 ):  # fmt: skip
     """Carry out the moves from ``prev`` (N, 2) to ``dest`` (2, M) (inside the walls) one
     agent at a time, front first, writing ``pos``. ``clean`` tells that ``prev`` has no
@@ -745,7 +769,10 @@ def collide(
     scratch, M = ``lane_width(N)``; ``hints`` (2, N) int64 carries over from tick to tick
     (see ``_move_agent``; it speeds the searches up without changing their results)."""
     n = pos.shape[0]
-    sort_front_first(keys, order)
+    if grid is None:
+        sort_front_first(keys, order)
+    else:
+        sort_front_first_merge(keys, order, grid[5])
     xs = lanes[0]
     ys = lanes[1]
     times = lanes[2]
@@ -756,7 +783,10 @@ def collide(
         xs[i] = np.inf
         ys[i] = np.inf
     for a in range(n):
-        _move_agent(xs, ys, times, hints, dest, order[a], radius, width, height, period)
+        i = order[a]
+        _move_agent(xs, ys, times, hints, dest, i, radius, width, height, period, grid)
+        if grid is not None:
+            cells.relink(i, xs[i], ys[i], grid[0], grid[1], grid[2])
     for i in range(n):
         pos[i, 0] = xs[i]
         pos[i, 1] = ys[i]
@@ -793,6 +823,291 @@ def max_overlap(pos, radius, period=None):
             dx = _image(pos[j, 0] - pos[i, 0], period, 0)
             dy = _image(pos[j, 1] - pos[i, 1], period, 1)
             worst = max(worst, diameter - math.sqrt(dx * dx + dy * dy))
+    return worst
+
+
+# ------------------------------------------------------------------ big swarms: grids
+#
+# Above ``GRID_MIN`` agents the pair searches go through cell lists (``grid.py``), built
+# once per tick from the previous positions and kept up to date as agents move in
+# ``collide``: each agent's candidates are the agents of the cells near it, a superset of
+# those it needs, and each candidate gets the brute-force loop's own test and
+# arithmetic. Sums are added in increasing index of the other agent, as the brute-force
+# loops add them, and minima break ties by the lower index, so the results are the same
+# bits (benchmarks/verify_grid.py, tests/simulation/test_sim_grid.py). ``grid`` is the
+# tuple (geo, head, links, cand, sel, spare) of ``make_grid``.
+
+# below these many agents the vectorised brute-force loops are faster (walls, torus;
+# benchmarks/bench_scaling.py --crossover)
+GRID_MIN = 256
+GRID_MIN_PERIODIC = 128
+
+
+@_allocating
+def make_grid(n, params):
+    """The grid scratch of a swarm of n agents (see ``simulate_one`` for params)."""
+    speed, tick, radius, width, height, d_sense, perception = params[:7]
+    side = max(d_sense, 2.0 * radius)
+    geo = np.zeros(cells.GEO_SIZE)
+    cells.make_geometry(width, height, side, n, geo)
+    head = np.zeros(cells.cell_count(geo), dtype=np.int64)
+    links = np.zeros((3, n), dtype=np.int64)
+    cand = np.zeros(n, dtype=np.int64)
+    sel = np.zeros(n, dtype=np.int64)
+    spare = np.zeros(n, dtype=np.int64)
+    return (geo, head, links, cand, sel, spare)
+
+
+@_inline
+def _sort_few(sel, k):
+    """Insertion sort of sel[:k] (a few agent indices)."""
+    for a in range(1, k):
+        v = sel[a]
+        b = a - 1
+        while b >= 0 and sel[b] > v:
+            sel[b + 1] = sel[b]
+            b -= 1
+        sel[b + 1] = v
+
+
+@_inline
+def _near(x, y, reach, grid, period):
+    """The candidates within ``reach`` (plus slack) of (x, y), into ``grid[3]``."""
+    geo, head, links, cand = grid[:4]
+    return cells.gather(
+        x - reach, x + reach, y - reach, y + reach, geo, head, links, period is not None, cand
+    )
+
+
+@_jit
+def separation_sums_grid(xs, ys, n, d_sense2, sep_x, sep_y, period, grid):
+    """``separation_sums`` through the grid: agent i's unit vectors from the others within
+    sensing distance, added in increasing index of the other agent."""
+    sep_x[:] = 0.0
+    sep_y[:] = 0.0
+    cand = grid[3]
+    sel = grid[4]
+    reach = math.sqrt(d_sense2)
+    for i in range(n):
+        xi = xs[i]
+        yi = ys[i]
+        k = 0
+        for c in range(_near(xi, yi, reach, grid, period)):
+            j = cand[c]
+            dx = _image(xi - xs[j], period, 0)
+            dy = _image(yi - ys[j], period, 1)
+            d2 = dx * dx + dy * dy
+            if d2 <= d_sense2 and d2 >= _COINCIDENT2 and j != i:
+                sel[k] = j
+                k += 1
+        _sort_few(sel, k)
+        sx = 0.0
+        sy = 0.0
+        for a in range(k):
+            j = sel[a]
+            dx = _image(xi - xs[j], period, 0)
+            dy = _image(yi - ys[j], period, 1)
+            d = math.sqrt(dx * dx + dy * dy)
+            sx += dx / d
+            sy += dy / d
+        sep_x[i] = sx
+        sep_y[i] = sy
+
+
+@_jit
+def seen_sums_grid(xs, ys, n, perc2, seen_x, seen_y, seen_n, period, grid):
+    """``seen_sums`` through the grid (finite perception)."""
+    seen_x[:] = 0.0
+    seen_y[:] = 0.0
+    seen_n[:] = 0.0
+    cand = grid[3]
+    sel = grid[4]
+    reach = math.sqrt(perc2)
+    for i in range(n):
+        xi = xs[i]
+        yi = ys[i]
+        k = 0
+        for c in range(_near(xi, yi, reach, grid, period)):
+            j = cand[c]
+            dx = _image(xi - xs[j], period, 0)
+            dy = _image(yi - ys[j], period, 1)
+            if dx * dx + dy * dy <= perc2 and j != i:
+                sel[k] = j
+                k += 1
+        _sort_few(sel, k)
+        sx = 0.0
+        sy = 0.0
+        for a in range(k):
+            j = sel[a]
+            if period is None:
+                sx += xs[j]
+                sy += ys[j]
+            else:
+                sx += xi - _image(xi - xs[j], period, 0)
+                sy += yi - _image(yi - ys[j], period, 1)
+        seen_x[i] = sx
+        seen_y[i] = sy
+        seen_n[i] = float(k)
+
+
+@_inline
+def _closest_in_cell(xs, ys, i, c, perc2, best, bj, bx, by, grid, period):
+    """The nearest of agent i's candidates so far, after the agents of cell c."""
+    links = grid[2]
+    j = grid[1][c]
+    while j >= 0:
+        dx = _image(xs[j] - xs[i], period, 0)
+        dy = _image(ys[j] - ys[i], period, 1)
+        d2 = dx * dx + dy * dy
+        if d2 <= perc2 and (d2 < best or (d2 == best and j < bj)) and j != i:
+            best = d2
+            bj = j
+            bx = dx
+            by = dy
+        j = links[0, j]
+    return best, bj, bx, by
+
+
+@_jit
+def nearest_grid(xs, ys, n, perc2, near_d2, near_x, near_y, period, grid):
+    """``nearest`` through the grid: rings of cells around the agent's own, until the
+    next ring is farther than the nearest agent found (or than perception). On a torus
+    whose rings would wrap onto themselves, ``nearest``'s own scan finishes the search."""
+    near_d2[:] = np.inf
+    geo = grid[0]
+    nx = int(geo[2])
+    ny = int(geo[3])
+    side = min(geo[0], geo[1])
+    eps = geo[4]
+    periodic = period is not None
+    for i in range(n):
+        cx = cells.cell_of(xs[i], ys[i], geo) % nx
+        cy = cells.cell_of(xs[i], ys[i], geo) // nx
+        best = np.inf
+        bj = -1
+        bx = 0.0
+        by = 0.0
+        k = 0
+        while True:
+            if periodic and (2 * k + 1 > nx or 2 * k + 1 > ny):
+                best = np.inf
+                for j in range(n):  # every agent, in index order, as ``nearest``
+                    dx = _image(xs[j] - xs[i], period, 0)
+                    dy = _image(ys[j] - ys[i], period, 1)
+                    d2 = dx * dx + dy * dy
+                    if d2 <= perc2 and d2 < best and j != i:
+                        best = d2
+                        bx = dx
+                        by = dy
+                break
+            for oy in range(-k, k + 1):
+                edge = oy == -k or oy == k
+                step = 1 if edge else 2 * k
+                for ox in range(-k, k + 1, max(step, 1)):
+                    gx = cx + ox
+                    gy = cy + oy
+                    if periodic:
+                        gx = gx % nx
+                        gy = gy % ny
+                    elif gx < 0 or gx >= nx or gy < 0 or gy >= ny:
+                        continue
+                    best, bj, bx, by = _closest_in_cell(
+                        xs, ys, i, gx + nx * gy, perc2, best, bj, bx, by, grid, period
+                    )
+            if not periodic and k >= nx and k >= ny:
+                break
+            # every agent beyond ring k is at least this far from agent i
+            bound = k * side * (1.0 - 1e-9) - eps
+            if bound > 0.0 and (bound * bound > best or bound * bound > perc2):
+                break
+            k += 1
+        near_d2[i] = best
+        near_x[i] = bx
+        near_y[i] = by
+
+
+@_inline
+def _grid_overlap(xs, ys, i, x, y, reach2, grid, period):
+    """Some agent other than i that a disc at (x, y) would overlap, or -1."""
+    cand = grid[3]
+    for c in range(_near(x, y, math.sqrt(reach2), grid, period)):
+        j = cand[c]
+        dx = _image(x - xs[j], period, 0)
+        dy = _image(y - ys[j], period, 1)
+        if dx * dx + dy * dy < reach2 and j != i:
+            return j
+    return -1
+
+
+@_inline
+def _grid_contact(xs, ys, i, ax, ay, ex, ey, reach2, grid, period):
+    """``_first_contact`` over the agents near the path (all others have times >= 1)."""
+    geo, head, links, cand = grid[:4]
+    reach = math.sqrt(reach2)
+    ee = ex * ex + ey * ey
+    lo_x = min(ax, ax + ex) - reach
+    hi_x = max(ax, ax + ex) + reach
+    lo_y = min(ay, ay + ey) - reach
+    hi_y = max(ay, ay + ey) + reach
+    m = cells.gather(lo_x, hi_x, lo_y, hi_y, geo, head, links, period is not None, cand)
+    least = 1.0
+    hit = -1
+    for c in range(m):
+        j = cand[c]
+        t = _touch_time(xs, ys, j, ax, ay, ex, ey, ee, reach2, period)
+        if (t < least or (t == least and j < hit)) and j != i:
+            least = t
+            hit = j
+    return least, hit
+
+
+@_jit
+def sort_front_first_merge(keys, order, spare):
+    """``sort_front_first`` in O(N log N): a stable bottom-up merge sort of the indices
+    by decreasing key (ties keep the lower index first), the same order."""
+    n = order.shape[0]
+    for i in range(n):
+        order[i] = i
+    src = order
+    dst = spare
+    width = 1
+    while width < n:
+        for lo in range(0, n, 2 * width):
+            mid = min(lo + width, n)
+            hi = min(lo + 2 * width, n)
+            a = lo
+            b = mid
+            for k in range(lo, hi):
+                if a < mid and (b >= hi or not keys[src[b]] > keys[src[a]]):
+                    dst[k] = src[a]
+                    a += 1
+                else:
+                    dst[k] = src[b]
+                    b += 1
+        src, dst = dst, src
+        width *= 2
+    if src is not order:
+        for i in range(n):
+            order[i] = src[i]
+
+
+@_jit
+def max_overlap_grid(pos, radius, period, grid):
+    """``max_overlap`` through the grid: only pairs closer than 2r overlap."""
+    n = pos.shape[0]
+    xs = pos[:, 0]
+    ys = pos[:, 1]
+    diameter = 2.0 * radius
+    cand = grid[3]
+    cells.build(xs, ys, n, grid[0], grid[1], grid[2])
+    worst = 0.0
+    for i in range(n):
+        for c in range(_near(xs[i], ys[i], diameter, grid, period)):
+            j = cand[c]
+            if j > i:
+                dx = _image(pos[j, 0] - pos[i, 0], period, 0)
+                dy = _image(pos[j, 1] - pos[i, 1], period, 1)
+                worst = max(worst, diameter - math.sqrt(dx * dx + dy * dy))
     return worst
 
 
@@ -847,7 +1162,20 @@ def circular_mean(values, n, length):
 
 @_jit
 def step(
-    counts, prev, dest, keys, cos_h, sin_h, speed, tick, d_sense2, perc2, work, walls, period=None
+    counts,
+    prev,
+    dest,
+    keys,
+    cos_h,
+    sin_h,
+    speed,
+    tick,
+    d_sense2,
+    perc2,
+    work,
+    walls,
+    period=None,
+    grid=None,
 ):
     """Every agent's destination ``dest`` (2, M) (prev + velocity * tick, clamped inside
     the ``walls`` (r, W - r, H - r)) and its key (M,) for the order of the moves (how far
@@ -858,7 +1186,7 @@ def step(
     n = prev.shape[0]
     split_axes(prev, work)
     tx, ty = totals(prev)
-    desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work, period)
+    desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work, period, grid)
     xs = work[_X]
     ys = work[_Y]
     if period is None:
@@ -873,10 +1201,12 @@ def step(
 
 
 @_allocating
-def simulate_one(leaves, initial, headings, params, out, period=None):
+def simulate_one(leaves, initial, headings, params, out, period=None, use_grid=-1):
     """One swarm: out (ticks + 1, N, 2) is filled, frame 0 being ``initial``. params:
     (speed, tick, radius, width, height, d_sense, perception, passes, tolerance);
-    period: None (walls) or (W, H) (torus)."""
+    period: None (walls) or (W, H) (torus). use_grid: 1 pair searches through cell
+    lists, 0 brute force, -1 (default) cell lists from ``GRID_MIN`` agents on (the
+    results are the same bits)."""
     speed, tick, radius, width, height, d_sense, perception, passes, tolerance = params
     n = initial.shape[0]
     m = lane_width(n)
@@ -896,15 +1226,22 @@ def simulate_one(leaves, initial, headings, params, out, period=None):
     perc2 = perception * perception
     params = (speed, tick, radius, width, height, d_sense2, perc2, passes, tolerance, period)
     out[0] = initial
-    clean = max_overlap(initial, radius, period) < tolerance and inside(
-        initial, radius, width, height, period
-    )
-    filled = _run(counts, headings, params, clean, scratch, out)
+    least = GRID_MIN if period is None else GRID_MIN_PERIODIC
+    if use_grid == 1 or (use_grid < 0 and n >= least):
+        grid = make_grid(n, params)
+        worst = max_overlap_grid(initial, radius, period, grid)
+        clean = worst < tolerance and inside(initial, radius, width, height, period)
+        filled = _run(counts, headings, params, clean, scratch, out, grid)
+    else:
+        clean = max_overlap(initial, radius, period) < tolerance and inside(
+            initial, radius, width, height, period
+        )
+        filled = _run(counts, headings, params, clean, scratch, out)
     out[filled:] = out[filled - 1]
 
 
 @_jit
-def _run(counts, headings, params, clean, scratch, out):
+def _run(counts, headings, params, clean, scratch, out, grid=None):
     """The ticks of ``simulate_one`` (no allocation, so no reference counts per tick);
     returns how many frames of ``out`` it filled: fewer than all when it reached a fixed
     point, which every later frame repeats."""
@@ -916,6 +1253,8 @@ def _run(counts, headings, params, clean, scratch, out):
             heading_units(headings[t], cos_h, sin_h)
         prev = out[t]
         cur = out[t + 1]
+        if grid is not None:  # (collide keeps it up to date; relax would not)
+            cells.build(prev[:, 0], prev[:, 1], prev.shape[0], grid[0], grid[1], grid[2])
         step(
             counts,
             prev,
@@ -930,11 +1269,12 @@ def _run(counts, headings, params, clean, scratch, out):
             work,
             walls,
             period,
+            grid,
         )
         was_clean = clean
         clean = collide(
             cur, prev, dest, keys, order, lanes, hints, radius, width, height, passes,
-            tolerance, clean, period,
+            tolerance, clean, period, grid,
         )  # fmt: skip
         if was_clean and counts[RANDOM] == 0 and _same(prev, cur):
             # A fixed point: without `random` a clean tick is a function of the previous
