@@ -44,6 +44,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from swarmrules.metrics.pairs import MODE_SHIFT, PAIR_SHIFT, close_pairs, image, pair_pass
+
 __all__ = [
     "LANES",
     "MAX_AGENTS",
@@ -59,10 +61,9 @@ __all__ = [
 
 N_CHANNELS = 9
 LANES = 8  # frames are padded to a multiple of this (one AVX-512 vector of float64)
-MODE_SHIFT = 1048576.0  # 2**20 > any per-agent count
-PAIR_SHIFT = 67108864.0  # 2**26 > any per-frame pair count
-# n (n - 1) / 2 < PAIR_SHIFT, so the packed pair counts stay exact.
+# n (n - 1) / 2 < PAIR_SHIFT (2**26), so the packed pair counts stay exact.
 MAX_AGENTS = 10_000
+PAIRS_MIN = 200  # from this many agents the pairwise pass goes frame by frame (pairs.py)
 CHUNK = 16  # trajectories per prange task (one scratch allocation each)
 _N_ROWS = 4  # scratch rows per agent: X, Y, nearest squared distance, packed mode counts
 _N_VECS = 11  # scratch rows per frame (see trajectory_metrics)
@@ -123,13 +124,7 @@ def sq_bound_lt(d):
 # circular mean (Bai & Breen 2008), made continuous in time.
 
 
-@numba.njit(cache=True, inline="always")
-def _image(d, period, axis):
-    """The minimum image of a displacement component along ``axis`` (any size)."""
-    if period is None:
-        return d
-    length = period[axis]
-    return d - length * np.floor(d / length + 0.5)
+_image = image
 
 
 @numba.njit(cache=True, inline="always")
@@ -184,8 +179,15 @@ def _circular_com(rows, n, frames, length, com, cos_sum, sin_sum):
 
 @numba.njit(cache=True)
 def _canonical_order(pos, order):
-    """Agent indices sorted by frame-0 (x, y), ties by index (insertion sort: n is small)."""
+    """Agent indices sorted by frame-0 (x, y), ties by index: an insertion sort for few
+    agents, two stable sorts (by y, then by x) for many (the same order)."""
     n = pos.shape[1]
+    if n >= PAIRS_MIN:
+        by_y = np.argsort(pos[0, :, 1], kind="mergesort")
+        by_x = np.argsort(pos[0, :, 0][by_y], kind="mergesort")
+        for i in range(n):
+            order[i] = by_y[by_x[i]]
+        return
     for i in range(n):
         order[i] = i
     for i in range(1, n):
@@ -205,9 +207,13 @@ def _canonical_order(pos, order):
 
 
 @numba.njit(cache=True)
-def trajectory_metrics(pos, sensing_distance, mode_window, out, scratch, order, period=None):
+def trajectory_metrics(
+    pos, sensing_distance, mode_window, out, scratch, order, period=None, by_frame=-1
+):
     """Fill ``out`` (frames, 9) with the metrics of one trajectory ``pos`` (frames, n, 2);
-    ``period``: None (walls) or (W, H) of a torus.
+    ``period``: None (walls) or (W, H) of a torus. ``by_frame``: 1 the pairwise pass
+    frame by frame (``pairs.pair_pass``), 0 over all frames at once, -1 (default) frame
+    by frame from ``PAIRS_MIN`` agents on (the same bits).
 
     ``scratch, order = make_scratch(frames, n)`` (contents on entry do not matter).
     With a single agent there is no other agent: nn_distance, local_density and
@@ -324,7 +330,15 @@ def trajectory_metrics(pos, sensing_distance, mode_window, out, scratch, order, 
             mci[t] = self_counts
     for t in range(fp):
         pairs[t] = 0.0
-    for i in range(n):
+    if by_frame == 1 or (by_frame < 0 and n >= PAIRS_MIN):
+        pair_pass(X, Y, n, frames, sense2, w, NN, MC, pairs, period)
+        for t in range(frames, fp):  # the padding repeats the last frame
+            pairs[t] = pairs[frames - 1]
+            for i in range(n):
+                NN[i, t] = NN[i, frames - 1]
+                MC[i, t] = MC[i, frames - 1]
+        close_pairs(X, Y, n, fp, beta2, pairs, period)
+    for i in range(n if by_frame == 0 or (by_frame < 0 and n < PAIRS_MIN) else 0):
         xi = X[i]
         yi = Y[i]
         nni = NN[i]

@@ -27,7 +27,7 @@ import math
 import numba
 import numpy as np
 
-from swarmrules.simulation import grid as cells
+from swarmrules import grid as cells
 
 __all__ = [
     "AGGREGATION",

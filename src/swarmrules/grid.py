@@ -1,6 +1,6 @@
 """Cell lists (a uniform grid) for the neighbour searches of big swarms: pure numba.
 
-The arena [0, W] x [0, H] is cut into nx x ny equal cells of at least a given side;
+A W x H rectangle from (x0, y0) is cut into nx x ny equal cells of at least a given side;
 ``build`` files the agents by cell (a linked list per cell: ``head`` per cell, ``links``
 (3, N): next, previous and cell of every agent), ``relink`` refiles an agent that moved,
 and ``gather`` lists the agents of the cells that meet an axis-aligned box. A search only
@@ -12,7 +12,8 @@ far above the rounding error of the binning.
 On a torus (``periodic``) cell indices wrap; a box spanning all the cells of an axis
 visits each of them once, so no agent is listed twice.
 
-``geo`` (float64, GEO_SIZE): cell width, cell height, nx, ny and the binning slack.
+``geo`` (float64, GEO_SIZE): cell width, cell height, nx, ny, the binning slack and the
+origin (x0, y0). Shared by the simulator and the metrics.
 """
 
 from __future__ import annotations
@@ -26,16 +27,17 @@ __all__ = ["GEO_SIZE", "make_geometry", "build", "relink", "gather", "cell_of", 
 _jit = numba.njit(cache=True, error_model="numpy", _nrt=False)
 _inline = numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 
-_CW, _CH, _NX, _NY, _EPS = range(5)
-GEO_SIZE = 5
+_CW, _CH, _NX, _NY, _EPS, _X0, _Y0 = range(7)
+GEO_SIZE = 7
 _NEXT, _PREV, _CELL = range(3)
 _CELLS_PER_AGENT = 4.0  # at most about this many cells per agent: memory and build time
 
 
 @_jit
-def make_geometry(width, height, side, n, geo):
-    """Fill ``geo`` for a W x H arena and cells of side >= ``side``, enlarged so that
-    there are at most about four cells per agent."""
+def make_geometry(width, height, side, n, geo, x0=0.0, y0=0.0, eps=-1.0):
+    """Fill ``geo`` for a W x H rectangle from (x0, y0) and cells of side >= ``side``,
+    enlarged so that there are at most about four cells per agent (nx * ny <= 4 n + 1).
+    The binning slack is ``eps``, by default 1e-9 (W + H)."""
     side = max(side, math.sqrt(width * height / (_CELLS_PER_AGENT * n + 1.0)))
     nx = max(1, int(width / side))
     ny = max(1, int(height / side))
@@ -43,7 +45,9 @@ def make_geometry(width, height, side, n, geo):
     geo[_CH] = height / ny
     geo[_NX] = nx
     geo[_NY] = ny
-    geo[_EPS] = 1e-9 * (width + height)
+    geo[_EPS] = 1e-9 * (width + height) if eps < 0.0 else eps
+    geo[_X0] = x0
+    geo[_Y0] = y0
 
 
 @_jit
@@ -60,7 +64,8 @@ def _bin(v, size, cells):
 
 @_inline
 def cell_of(x, y, geo):
-    return _bin(x, geo[_CW], geo[_NX]) + int(geo[_NX]) * _bin(y, geo[_CH], geo[_NY])
+    cx = _bin(x - geo[_X0], geo[_CW], geo[_NX])
+    return cx + int(geo[_NX]) * _bin(y - geo[_Y0], geo[_CH], geo[_NY])
 
 
 @_jit
@@ -123,8 +128,10 @@ def gather(lo_x, hi_x, lo_y, hi_y, geo, head, links, periodic, cand):
     pad = geo[_EPS]
     nx = int(geo[_NX])
     ny = int(geo[_NY])
-    ax, kx = _span(lo_x - pad, hi_x + pad, geo[_CW], geo[_NX], periodic)
-    ay, ky = _span(lo_y - pad, hi_y + pad, geo[_CH], geo[_NY], periodic)
+    x0 = geo[_X0]
+    y0 = geo[_Y0]
+    ax, kx = _span(lo_x - x0 - pad, hi_x - x0 + pad, geo[_CW], geo[_NX], periodic)
+    ay, ky = _span(lo_y - y0 - pad, hi_y - y0 + pad, geo[_CH], geo[_NY], periodic)
     m = 0
     for oy in range(ky):
         cy = ay + oy
