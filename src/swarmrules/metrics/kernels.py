@@ -63,7 +63,7 @@ N_CHANNELS = 9
 LANES = 8  # frames are padded to a multiple of this (one AVX-512 vector of float64)
 # n (n - 1) / 2 < PAIR_SHIFT (2**26), so the packed pair counts stay exact.
 MAX_AGENTS = 10_000
-PAIRS_MIN = 200  # from this many agents the pairwise pass goes frame by frame (pairs.py)
+PAIRS_MIN = 500  # from this many agents the pairwise pass goes frame by frame (pairs.py)
 CHUNK = 16  # trajectories per prange task (one scratch allocation each)
 _N_ROWS = 4  # scratch rows per agent: X, Y, nearest squared distance, packed mode counts
 _N_VECS = 11  # scratch rows per frame (see trajectory_metrics)
