@@ -47,7 +47,7 @@ def test_snapshots_red_over_green(stochastic_case):
     )
     assert out is fig
     top, bottom = axes[0, 0].collections[0], axes[1, 0].collections[0]
-    assert len(top.get_paths()) == obs.shape[1]  # one disc per agent
+    assert len(top.get_offsets()) == obs.shape[1]  # one disc per agent
     assert tuple(top.get_facecolor()[0][:3]) != tuple(bottom.get_facecolor()[0][:3])
 
 

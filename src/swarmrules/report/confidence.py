@@ -193,8 +193,8 @@ def replicate_scores(
     for j, (initial, heads) in enumerate(inputs):
         evaluator = Evaluator(observed, initial, heads, sim, score=score)
         evaluator.norm = norm
-        scores[:, j] = evaluator(trees)
-        runs.append(evaluator.simulate_metrics(trees[:1])[0])
+        scores[:, j], metrics = evaluator.scores_and_metrics(trees)  # (distinct trees)
+        runs.append(metrics[0])  # the chosen tree's runs: the fidelity's, not simulated again
     return scores, np.concatenate(runs)
 
 

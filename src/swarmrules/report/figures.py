@@ -15,8 +15,8 @@ matplotlib.use("Agg")  # a report is written by a command line tool: never open 
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.collections import PatchCollection  # noqa: E402
-from matplotlib.patches import Circle, Rectangle  # noqa: E402
+from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 
 from swarmrules.metrics import CHANNELS  # noqa: E402
 from swarmrules.trees import Tree  # noqa: E402
@@ -111,11 +111,18 @@ def _draw_swarm(ax, positions, frame, arena, radius, color):
     """Agents at `frame` as discs of their true size, with a short trail."""
     w, h = arena
     ax.add_patch(Rectangle((0, 0), w, h, fill=False, ec="black", lw=1))
+    size = np.full(positions.shape[1], 2.0 * radius)
+    discs = EllipseCollection(
+        size, size, np.zeros_like(size), units="xy", offsets=positions[frame],
+        offset_transform=ax.transData, facecolors=color, edgecolors="black", linewidths=0.4,
+        alpha=0.85,
+    )  # fmt: skip
+    ax.add_collection(discs)
     trail = positions[max(0, frame - _TRAIL) : frame + 1]
-    for agent in range(positions.shape[1]):
-        ax.plot(trail[:, agent, 0], trail[:, agent, 1], color=color, lw=0.7, alpha=0.35)
-    discs = [Circle((x, y), radius) for x, y in positions[frame]]
-    ax.add_collection(PatchCollection(discs, fc=color, ec="black", lw=0.4, alpha=0.85))
+    # one collection for all the trails and one for all the discs: a Line2D and a Circle
+    # per agent took seconds at 1,000 agents (the trails are drawn over the discs)
+    trails = LineCollection(list(np.swapaxes(trail, 0, 1)), colors=color, lw=0.7, alpha=0.35)
+    ax.add_collection(trails)
     ax.set_xlim(-0.02 * w, 1.02 * w)
     ax.set_ylim(-0.02 * h, 1.02 * h)
     ax.set_aspect("equal")

@@ -109,6 +109,14 @@ class Evaluator:
         spread = np.sqrt(((z[i] - z[j]) ** 2).sum(axis=(1, 2)))
         return float(d.mean() - 0.5 * spread.mean())
 
+    def scores_and_metrics(self, trees: Sequence[Tree]) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Fitness of each tree and the metrics of its runs, from one simulation of each
+        (uncached; the scores are those ``__call__`` gives)."""
+        metrics = self.simulate_metrics(trees)
+        if self.norm is None:
+            self.norm = Normaliser.fit(np.concatenate(metrics))
+        return np.array([self._score(runs) for runs in metrics]), metrics
+
     def __call__(self, trees: Sequence[Tree]) -> np.ndarray:
         """Fitness of each tree (lower is better), (len(trees),)."""
         fresh = list({t.canonical: t for t in trees if t.canonical not in self.cache}.values())
