@@ -20,6 +20,7 @@ __all__ = [
     "wall_sides",
     "wrap_jumps",
     "period_from_jumps",
+    "unwrap",
 ]
 
 MAX_TICK_FRAMES = 200  # longest decision tick looked for, in frames
@@ -115,20 +116,27 @@ def speed_per_tick(steps: np.ndarray) -> tuple[float, str, str]:
     return value, conf, f"top of {moving.size} moving steps; {share:.0%} within 3% of it"
 
 
-def closest_approach_radius(positions: np.ndarray) -> tuple[float, str, str]:
+def closest_approach_radius(
+    positions: np.ndarray, period: tuple[float, float] | None = None
+) -> tuple[float, str, str]:
     """(radius, confidence, detail): half the closest approach between two agents.
 
     Agents are discs that never overlap, so where two touch their centres are one
     diameter apart. The third-closest approach (robust to two bad detections) over up to
     400 evenly spaced ticks; confidence says how many approaches lie within 3% of it
-    (contacts). Without contacts the value is only an upper bound.
+    (contacts). Without contacts the value is only an upper bound. On a torus
+    (``period``: (W, H)) the distances are minimum images: two agents touch across the
+    seam as well.
     """
     frames, agents = positions.shape[:2]
     if agents < 2:
         return math.nan, "none", "one agent: no approaches"
     pick = np.unique(np.linspace(0, frames - 1, min(frames, _SAMPLE_FRAMES)).astype(int))
     i, j = np.triu_indices(agents, 1)
-    d = np.linalg.norm(positions[pick][:, i] - positions[pick][:, j], axis=2).ravel()
+    diff = positions[pick][:, i] - positions[pick][:, j]
+    if period is not None:
+        diff = _min_image(diff, period)
+    d = np.linalg.norm(diff, axis=2).ravel()
     d = np.sort(d[d > 0])
     if not d.size:
         return math.nan, "none", "agents coincide"
@@ -138,13 +146,29 @@ def closest_approach_radius(positions: np.ndarray) -> tuple[float, str, str]:
     return m / 2, conf, f"{contacts} approaches within 3% of the closest"
 
 
+def _min_image(d: np.ndarray, period: tuple[float, float]) -> np.ndarray:
+    """Offsets d (..., 2) brought into [-L/2, L/2] on each axis."""
+    size = np.asarray(period, dtype=np.float64)
+    return d - size * np.round(d / size)
+
+
+def unwrap(positions: np.ndarray, period: tuple[float, float]) -> np.ndarray:
+    """(frames, agents, 2) positions made continuous in time on a torus of ``period``:
+    every step replaced by its minimum image, so wrap-around jumps disappear and step
+    lengths, heading changes and ticks are measured as the agents moved (no NaN)."""
+    steps = _min_image(np.diff(positions, axis=0), period)
+    return np.concatenate([positions[:1], positions[:1] + np.cumsum(steps, axis=0)])
+
+
 def wrap_jumps(positions: np.ndarray) -> np.ndarray:
     """(frames - 1, agents, 2) bool: steps that cross most of the data's extent on an
     axis from one edge to the other, as positions do in a periodic (wrap-around) arena.
 
     A step is a jump on an axis when it is longer than half the extent there and more
-    than 5 typical steps, and it leaves within 15% of the extent from one edge and lands
-    within 15% of the other.
+    than 5 typical steps, and the way round it implies (from its start to the near edge,
+    and from the far edge to its end) is at most 30% of the extent: an agent that moves
+    a fifth of the arena per frame leaves within 5% of one edge and lands 15% into the
+    other, a tracking error between two agents anywhere does not.
     """
     d = np.diff(positions, axis=0)
     lo = positions.min(axis=(0, 1))
@@ -154,9 +178,8 @@ def wrap_jumps(positions: np.ndarray) -> np.ndarray:
     big = (np.abs(d) > 0.5 * extent) & (np.abs(d) > 5 * typical)
     a = (positions[:-1] - lo) / extent
     b = (positions[1:] - lo) / extent
-    edge = 0.15
-    crosses = ((a > 1 - edge) & (b < edge)) | ((a < edge) & (b > 1 - edge))
-    return big & crosses
+    way_round = np.where(a > b, (1 - a) + b, a + (1 - b))
+    return big & (way_round <= 0.3)
 
 
 def period_from_jumps(positions: np.ndarray, jumps: np.ndarray) -> list[float | None]:

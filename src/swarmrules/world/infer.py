@@ -46,8 +46,9 @@ def _time_unit(traj: Trajectory) -> tuple[str, Value, list[str]]:
     return "s", Value(traj.dt, "s", how, "exact"), []
 
 
-def _on_ticks(traj: Trajectory, given: dict, jumps, unit: str):
-    """(trajectory on the decision ticks, tick Value, frames per tick, phase)."""
+def _on_ticks(traj: Trajectory, given: dict, unit: str):
+    """(trajectory on the decision ticks, tick Value, frames per tick, phase); on a
+    torus ``traj`` is unwrapped in time already."""
     g = _given(given, "tick")
     if g is not None:
         tick = float(g[0])
@@ -58,33 +59,51 @@ def _on_ticks(traj: Trajectory, given: dict, jumps, unit: str):
                 f" ({traj.dt:g} {unit}); give a tick of at least one frame"
             )
         return resample(traj, tick), Value(tick, unit, g[1], "exact"), k, 0
-    k, phase, conf, detail = estimate.tick_frames(traj.positions, jumps)
+    k, phase, conf, detail = estimate.tick_frames(traj.positions)
     pos = traj.positions[phase::k]
     ticked = dataclasses.replace(traj, positions=pos, dt=traj.dt * k)
     return ticked, Value(traj.dt * k, unit, detail, conf), float(k), phase
 
 
-def _boundary(traj: Trajectory, given: dict) -> tuple[Value, np.ndarray | None]:
+def _boundary(traj: Trajectory, given: dict) -> tuple[Value, tuple[float, float] | None]:
+    """(boundary Value, the torus's period (W, H) or None for walls). The period is a
+    given arena, else that of the wrap-around jumps; an axis without any (no agent
+    crossed it) takes the other axis's period when the data fit in it (a square torus,
+    as Vicsek-style simulators mostly have), else the data's extent."""
     g = _given(given, "boundary")
+    jumps = estimate.wrap_jumps(traj.positions)
+    n = int(jumps.any(axis=2).sum())
     if g is not None:
         if g[0] not in ("walls", "periodic"):
             raise InputError(f"boundary must be 'walls' or 'periodic', got {g[0]!r}")
-        jumps = estimate.wrap_jumps(traj.positions) if g[0] == "periodic" else None
-        return Value(g[0], "", g[1], "exact"), jumps
-    jumps = estimate.wrap_jumps(traj.positions)
-    n = int(jumps.any(axis=2).sum())
-    if n == 0:
-        return Value("walls", "", "no wrap-around jumps", "high"), None
-    conf = "high" if n >= 5 else "medium"
-    return Value("periodic", "", f"{n} wrap-around jumps edge to edge", conf), jumps
+        value = Value(g[0], "", g[1], "exact")
+    elif n == 0:
+        value = Value("walls", "", "no wrap-around jumps", "high")
+    else:
+        conf = "high" if n >= 5 else "medium"
+        value = Value("periodic", "", f"{n} wrap-around jumps edge to edge", conf)
+    if value.value == "walls":
+        return value, None
+    arena = _given(given, "arena")
+    if arena is not None:
+        return value, (float(arena[0][0]), float(arena[0][1]))
+    pos = traj.positions
+    extent = pos.max(axis=(0, 1)) - pos.min(axis=(0, 1))
+    periods = estimate.period_from_jumps(pos, jumps)
+    size = [max(p, e) if p else None for p, e in zip(periods, extent, strict=True)]
+    for a in (0, 1):  # an axis no agent crossed: square when the data fit, else extent
+        other = size[1 - a]
+        if size[a] is None:
+            size[a] = other if other is not None and other >= extent[a] else extent[a]
+    return value, (float(size[0]), float(size[1]))
 
 
-def _speed(ticked: Trajectory, given: dict, tick: Value, unit: str, jumps) -> Value:
+def _speed(ticked: Trajectory, given: dict, tick: Value, unit: str) -> Value:
     rate = f"{unit}/{tick.unit}"
     g = _given(given, "speed")
     if g is not None:
         return Value(float(g[0]), rate, g[1], "exact")
-    step, conf, detail = estimate.speed_per_tick(estimate.step_lengths(ticked.positions, jumps))
+    step, conf, detail = estimate.speed_per_tick(estimate.step_lengths(ticked.positions))
     if not math.isfinite(step):
         raise InputError("no agent moves in the observation, so no speed can be inferred")
     return Value(step / tick.value, rate, detail, conf)
@@ -104,11 +123,11 @@ def _tracker_radius(traj: Trajectory) -> Value | None:
     return None
 
 
-def _radius(ticked: Trajectory, given: dict, unit: str) -> Value:
+def _radius(ticked: Trajectory, given: dict, unit: str, period) -> Value:
     g = _given(given, "radius")
     if g is not None:
         return Value(float(g[0]), unit, g[1], "exact")
-    r, conf, detail = estimate.closest_approach_radius(ticked.positions)
+    r, conf, detail = estimate.closest_approach_radius(ticked.positions, period)
     if conf in ("low", "none"):
         tracked = _tracker_radius(ticked)
         if tracked is not None and tracked.unit == unit:
@@ -119,22 +138,16 @@ def _radius(ticked: Trajectory, given: dict, unit: str) -> Value:
     return Value(r, unit, f"{how}: {detail}", conf)
 
 
-def _arena(traj: Trajectory, given: dict, radius: float, boundary: Value, jumps, unit: str):
-    """(arena Value, origin)."""
+def _arena(raw: np.ndarray, given: dict, radius: float, period, traj: Trajectory, unit: str):
+    """(arena Value, origin); raw: the positions as read (wrapped on a torus)."""
     g = _given(given, "arena")
     if g is not None:
         return Value(tuple(map(float, g[0])), unit, g[1], "exact"), (0.0, 0.0)
-    pos = traj.positions
-    lo = pos.min(axis=(0, 1))
-    hi = pos.max(axis=(0, 1))
-    if boundary.value == "periodic":
-        periods = estimate.period_from_jumps(pos, jumps) if jumps is not None else [None] * 2
-        size = tuple(
-            float(max(p, hi[a] - lo[a])) if p else float(hi[a] - lo[a])
-            for a, p in enumerate(periods)
-        )
+    if period is not None:
+        lo = raw.min(axis=(0, 1))
         how = "period of the wrap-around jumps"
-        return Value(size, unit, how, "high"), (float(lo[0]), float(lo[1]))
+        return Value(tuple(period), unit, how, "high"), (float(lo[0]), float(lo[1]))
+    pos = traj.positions
     shift = np.asarray(traj.meta.get("shift", (0.0, 0.0)), dtype=float)
     walls = [estimate.wall_sides(pos[..., a], radius, shift[a]) for a in (0, 1)]
     size = tuple(float(w[1] - w[0]) for w, _ in walls)
@@ -167,13 +180,13 @@ def _overlaps(first: np.ndarray, radius: float) -> int:
     return int((d < 2 * radius * 0.99).sum())
 
 
-def _checks(ticked: Trajectory, world: World, jumps) -> list[str]:
+def _checks(ticked: Trajectory, world: World) -> list[str]:
     """Warnings, or an InputError for input the model cannot represent."""
     unit = world.length_unit
     r = world.radius.value
     check_fit(ticked.agents, r, world.arena.value, unit)
     warnings = []
-    steps = estimate.step_lengths(ticked.positions, jumps)
+    steps = estimate.step_lengths(ticked.positions)
     steps = steps[np.isfinite(steps)]
     full = world.speed.value * world.tick.value
     fast = float((steps > 1.1 * full).mean()) if steps.size else 0.0
@@ -208,12 +221,14 @@ def infer_world(traj: Trajectory, given: dict | None = None) -> tuple[World, Tra
     time_unit, frame_interval, warnings = _time_unit(traj)
     traj, cleaning = clean(traj)
     warnings += cleaning
-    boundary, jumps = _boundary(traj, given)
-    ticked, tick, k, phase = _on_ticks(traj, given, jumps, time_unit)
-    tick_jumps = estimate.wrap_jumps(ticked.positions) if jumps is not None else None
-    speed = _speed(ticked, given, tick, unit, tick_jumps)
-    radius = _radius(ticked, given, unit)
-    arena, origin = _arena(ticked, given, radius.value, boundary, tick_jumps, unit)
+    boundary, period = _boundary(traj, given)
+    raw = traj.positions
+    if period is not None:  # measured as the agents moved, not across the seam
+        traj = dataclasses.replace(traj, positions=estimate.unwrap(raw, period))
+    ticked, tick, k, phase = _on_ticks(traj, given, time_unit)
+    speed = _speed(ticked, given, tick, unit)
+    radius = _radius(ticked, given, unit, period)
+    arena, origin = _arena(raw, given, radius.value, period, ticked, unit)
     y_axis = traj.meta.get("y_axis", "up")
     world = World(
         length_unit=unit,
@@ -230,5 +245,5 @@ def infer_world(traj: Trajectory, given: dict | None = None) -> tuple[World, Tra
         tick_frames=k,
         phase=phase,
     )
-    warnings += _checks(ticked, world, tick_jumps)
+    warnings += _checks(ticked, world)
     return world, ticked, warnings
