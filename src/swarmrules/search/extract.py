@@ -146,15 +146,21 @@ def extract(
     search: SearchConfig,
     sim: SimConfig | None = None,
     progress=None,
+    wrap=None,
 ) -> ExtractionResult:
     """Search for the tree that reproduces `obs`; it is cleaned and resampled onto the
-    model's tick first (a no-op for a trajectory that already is)."""
+    model's tick first (a no-op for a trajectory that already is). ``wrap``, if given,
+    turns the search's evaluator into the one the search calls (it must offer the same
+    ``evaluations``, ``hits``, ``runs``, ``norm`` and ``ranking``), e.g. to score each
+    tree holding `separation` at several sensing ranges (``world.sensing``)."""
     start = time.perf_counter()
     sim = sim or SimConfig()
     obs, warnings = prepare_observation(obs, sim)
     sim = candidate_config(obs, sim)
     rngs = _streams(search.seed, search.replicates)
     evaluator = build_evaluator(obs, search, sim, rngs)
+    if wrap is not None:
+        evaluator = wrap(evaluator)
     if search.method == "exhaustive":
         tree, best, history = exhaustive_search(evaluator, search.leaves, progress)
     else:

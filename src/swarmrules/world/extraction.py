@@ -11,15 +11,11 @@ from swarmrules.config import SearchConfig
 from swarmrules.observation import Trajectory
 from swarmrules.search import ExtractionResult, extract
 from swarmrules.world.infer import infer_world
-from swarmrules.world.model import model_scale, to_model
+from swarmrules.world.model import MODEL_RADIUS, model_scale, to_model
 from swarmrules.world.record import World
-from swarmrules.world.sensing import fit_sensing
+from swarmrules.world.sensing import SENSING_GRID, RangedEvaluator, fit_sensing
 
-__all__ = ["WorldExtraction", "extract_in_world", "MARGIN"]
-
-# a tree found by the sensing fit replaces the search's only when it scores this much
-# better: among many (tree, range) pairs a noisy one can beat the true tree by chance
-MARGIN = 0.05
+__all__ = ["WorldExtraction", "extract_in_world"]
 
 
 @dataclass
@@ -39,12 +35,17 @@ def _sensing_confidence(low: float, high: float) -> str:
     return "high" if ratio <= 1.25 else "medium" if ratio <= 2.0 else "low"
 
 
-def _fit(result: ExtractionResult, obs: Trajectory, world: World):
-    """(result, world) with the sensing range fitted, when the tree senses at a range."""
-    fit = fit_sensing(result, obs)
-    worse = fit is not None and fit.fitness >= (1 - MARGIN) * result.fitness
-    if fit is None or worse and fit.tree != result.tree:
-        # the best tree does not sense at a range: its score does not depend on it
+def _fitted(result: ExtractionResult, obs: Trajectory, world: World, ranged: RangedEvaluator):
+    """(result, world) with the tree and the sensing range the joint fit chose."""
+    fit = fit_sensing(result, obs, ranged)
+    first = [(t, f) for t, f in result.ranking if t.canonical == fit.tree.canonical]
+    ranking = first + [(t, f) for t, f in result.ranking if t.canonical != fit.tree.canonical]
+    sim = dataclasses.replace(result.sim, sensing=fit.sensing)
+    result = dataclasses.replace(
+        result, tree=fit.tree, fitness=fit.fitness, sim=sim, ranking=ranking
+    )
+    if not fit.senses:
+        # the chosen tree does not sense at a range: its score does not depend on it
         how = "not identifiable: the tree has no separation; default one body length"
         return result, world.with_sensing(world.sensing.value, how, "none")
     s = model_scale(world)
@@ -54,8 +55,6 @@ def _fit(result: ExtractionResult, obs: Trajectory, world: World):
     )
     conf = _sensing_confidence(fit.low, fit.high)
     world = world.with_sensing(fit.sensing / s, how, conf, (fit.high - fit.low) / 2 / s)
-    sim = dataclasses.replace(result.sim, sensing=fit.sensing)
-    result = dataclasses.replace(result, tree=fit.tree, fitness=fit.fitness, sim=sim)
     return result, world
 
 
@@ -77,12 +76,20 @@ def extract_in_world(
     infer_seconds = time.perf_counter() - start
     if check is not None:
         check(obs, sim)
-    result = extract(obs, search, sim, progress)
-    if world.sensing.confidence != "exact":
-        if fit:
-            result, world = _fit(result, obs, world)
-        else:
+    if world.sensing.confidence == "exact" or not fit:
+        result = extract(obs, search, sim, progress)
+        if world.sensing.confidence != "exact":
             world = world.with_sensing(world.sensing.value, "default: one body length", "none")
+    else:
+        grid = [g * 2 * MODEL_RADIUS for g in SENSING_GRID]
+        made: list[RangedEvaluator] = []
+
+        def ranged(evaluator):
+            made.append(RangedEvaluator(evaluator, grid))
+            return made[0]
+
+        result = extract(obs, search, sim, progress, wrap=ranged)
+        result, world = _fitted(result, obs, world, made[0])
     result.seconds = time.perf_counter() - start
     result.warnings = warnings + result.warnings
     return WorldExtraction(result, world, obs, warnings, infer_seconds)

@@ -1,97 +1,205 @@
 """The sensing range fitted jointly with the tree (docs/model.md, "The world from the
-observation"): a short 1-D search over ranges for the best trees that hold `separation`,
-the only action that senses at a range. Everything is in model units."""
+observation"). Only `separation` senses at a range, so during the search every tree
+holding it is scored at a grid of ranges and keeps its best; the best such trees then
+have their range refined, and the finalists are scored again on fresh random streams,
+which the search's choice among so many (tree, range) pairs cannot have been tuned to.
+Everything is in model units (radius 0.25)."""
 
 from __future__ import annotations
 
 import dataclasses
-import itertools
 
 import numpy as np
 
+from swarmrules.config import SimConfig
+from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory
 from swarmrules.search import ExtractionResult, build_evaluator
+from swarmrules.search.evaluator import Evaluator
 from swarmrules.trees import ACTIONS, Tree
 
-__all__ = ["fit_sensing", "SENSING_GRID", "SensingFit"]
+__all__ = ["RangedEvaluator", "SensingFit", "fit_sensing", "SENSING_GRID", "ranges_allowed"]
 
-# candidate ranges, edge to edge, in body lengths (the benchmark's worlds span 0.2 to 3)
-SENSING_GRID = tuple(np.geomspace(0.15, 4.0, 9))
-TREES = 2  # best trees (with `separation`, and turned into it) whose range is fitted
-REFINE = 4  # extra ranges tried between the best grid range and its neighbours
+# ranges tried during the search, edge to edge, in body lengths, besides the searched
+# one (one body length): a ratio of 1.59 between neighbours over the benchmark's 0.2-3
+SENSING_GRID = tuple(np.geomspace(0.2, 3.2, 7))
+TREES = 2  # best trees holding `separation` whose range is refined
+REFINE = (6, 4)  # ranges tried between the best range's neighbours, then around the best
+VALIDATION_REPLICATES = 16  # fresh runs per finalist
+# the finalists' runs start from the observed first frame moved by this much (a share of
+# the radius): in an inferred world no run replays the observation exactly, so a
+# deterministic tree is scored by the spread of its runs too, as a stochastic one is
+VALIDATION_START_NOISE = 1e-3
+FINALISTS = 3  # best trees of the search validated, besides those below
 _TIE = 0.02  # scores within 2% of the best (and 1e-9) count as equally good
 _SEPARATION = ACTIONS.index("separation")
+_RANDOM = ACTIONS.index("random")
+
+
+def ranges_allowed(sim: SimConfig, ranges) -> list[float]:
+    """The ranges (edge to edge) the world admits: on a torus, sensing distances below
+    half its smaller side (``SimConfig`` refuses the others)."""
+    out = []
+    for s in ranges:
+        try:
+            dataclasses.replace(sim, sensing=float(s))
+        except InputError:
+            continue
+        out.append(float(s))
+    return out
+
+
+class RangedEvaluator:
+    """The search's evaluator, except that a tree holding `separation` is scored at every
+    range of ``ranges`` as well as the searched one and keeps its best score (and range).
+
+    All share the search's starts, headings, observed metrics (the local-density
+    channel stays measured at the searched range) and normaliser, so their scores are
+    comparable; the search itself does not change for trees without `separation`."""
+
+    def __init__(self, base: Evaluator, ranges) -> None:
+        self.base = base
+        self.scores: dict[tuple[int, ...], tuple[float, float]] = {}  # -> (score, range)
+        self.tried: dict[tuple[int, ...], dict[float, float]] = {}  # -> {range: score}
+        self._at: dict[float, Evaluator] = {}
+        self.ranges = [s for s in ranges_allowed(base.config, ranges) if s != base.config.sensing]
+        self.hits = 0
+
+    @property
+    def norm(self):
+        return self.base.norm
+
+    @property
+    def evaluations(self) -> int:
+        return len(self.scores)
+
+    @property
+    def runs(self) -> int:
+        return self.base.runs + sum(ev.runs for ev in self._at.values())
+
+    def at(self, sensing: float) -> Evaluator:
+        """The evaluator at one range (made on first use, sharing the normaliser)."""
+        ev = self._at.get(sensing)
+        if ev is None:
+            b = self.base
+            cfg = dataclasses.replace(b.config, sensing=float(sensing))
+            args = (b.observed, b.initial, b.headings, cfg, b.score, b.max_runs)
+            ev = Evaluator(*args, metric_sensing=b.metric_sensing)
+            self._at[sensing] = ev
+        ev.norm = self.base.norm
+        return ev
+
+    def score_at(self, trees: list[Tree], ranges) -> None:
+        """Score trees holding `separation` at more ranges, keeping each one's best."""
+        for s in ranges_allowed(self.base.config, ranges):
+            for t, f in zip(trees, self.at(s)(trees), strict=True):
+                self._keep(t, s, float(f))
+
+    def _keep(self, tree: Tree, sensing: float, score: float) -> None:
+        self.tried.setdefault(tree.canonical, {})[sensing] = score
+        best = self.scores.get(tree.canonical)
+        if best is None or score < best[0]:
+            self.scores[tree.canonical] = (score, sensing)
+
+    def __call__(self, trees) -> np.ndarray:
+        fresh = list({t.canonical: t for t in trees if t.canonical not in self.scores}.values())
+        self.hits += len(trees) - len(fresh)
+        if fresh:
+            searched = self.base.config.sensing
+            for t, f in zip(fresh, self.base(fresh), strict=True):
+                self._keep(t, searched, float(f))
+            sensing = [t for t in fresh if _SEPARATION in t.leaves]
+            if sensing:
+                self.score_at(sensing, self.ranges)
+        return np.array([self.scores[t.canonical][0] for t in trees])
+
+    def ranking(self, top: int | None = None) -> list[tuple[Tree, float]]:
+        items = sorted(self.scores.items(), key=lambda kv: (kv[1][0], kv[0]))
+        return [(Tree(k), s) for k, (s, _) in items[:top]]
+
+    def refine(self, tree: Tree) -> None:
+        """Narrow one tree's range: between the neighbours of its best grid range, then
+        around the best of those (the score can change sixfold within 10% of range)."""
+        for count in REFINE:
+            tried = sorted(self.tried[tree.canonical])
+            best = self.scores[tree.canonical][1]
+            i = tried.index(best)
+            lo = tried[i - 1] if i > 0 else best / 1.6
+            hi = tried[i + 1] if i + 1 < len(tried) else best * 1.6
+            self.score_at([tree], np.geomspace(lo, hi, count + 2)[1:-1])
 
 
 @dataclasses.dataclass(frozen=True)
 class SensingFit:
-    """sensing: edge to edge (model units); low/high: the ranges scoring within the
-    tie of the best; tree/fitness: the best tree at that range; tried: ranges scored."""
+    """tree, sensing: the chosen tree and its range (edge to edge, model units; the
+    searched range when the tree has no `separation`); fitness: its search score;
+    low/high: the ranges scoring within the tie of its best on fresh streams;
+    validation: the fresh scores of the finalists (tree text -> score); tried: ranges
+    scored for the tree on fresh streams."""
 
+    tree: Tree
     sensing: float
+    fitness: float
     low: float
     high: float
-    tree: Tree
-    fitness: float
+    validation: dict
     tried: int
 
-
-def _with_separation(tree: Tree) -> list[Tree]:
-    """``tree`` with one or two of its leaves (any one of them, for up to 3 leaves any
-    subset) turned into `separation`: at a wrong range the search takes `random` or a
-    drift for a separation it cannot see."""
-    n = len(tree.leaves)
-    sizes = range(1, n + 1) if n <= 3 else (1, 2)
-    out = []
-    for size in sizes:
-        for idx in itertools.combinations(range(n), size):
-            leaves = tuple(_SEPARATION if i in idx else c for i, c in enumerate(tree.leaves))
-            out.append(Tree(leaves))
-    return out
+    @property
+    def senses(self) -> bool:
+        return _SEPARATION in self.tree.leaves
 
 
-def _candidates(result: ExtractionResult) -> list[Tree]:
-    """The best trees holding `separation`, and the best trees with leaves turned into
-    it, without repeats (by multiset)."""
-    seen: dict[tuple, Tree] = {}
-    for t in [t for t, _ in result.ranking if _SEPARATION in t.leaves][:TREES]:
-        seen.setdefault(t.canonical, t)
-    for t, _ in result.ranking[:TREES]:
-        for v in _with_separation(t):
-            seen.setdefault(v.canonical, v)
-    return list(seen.values())
+def _finalists(ranged: RangedEvaluator) -> list[Tree]:
+    """The FINALISTS best trees, the FINALISTS best without `random` (scored on one run
+    in the search, so without the spread a stochastic tree is credited with) and the
+    TREES best holding `separation`."""
+    ranking = [t for t, _ in ranged.ranking()]
+    fixed = [t for t in ranking if _RANDOM not in t.leaves][:FINALISTS]
+    sensing = [t for t in ranking if _SEPARATION in t.leaves][:TREES]
+    out: dict[tuple, Tree] = {}
+    for t in ranking[:FINALISTS] + fixed + sensing:
+        out.setdefault(t.canonical, t)
+    return list(out.values())
 
 
-def _scores(result, obs, trees, ranges) -> np.ndarray:
-    """(ranges, trees) scores, the search's starts, headings and normalisation."""
-    out = np.empty((len(ranges), len(trees)))
-    metric = result.sim.sensing_distance  # the observation is measured once, as searched
-    for i, s in enumerate(ranges):
-        sim = dataclasses.replace(result.sim, sensing=float(s))
-        ev = build_evaluator(obs, result.search, sim, metric_sensing=metric)
-        ev.norm = result.normaliser
-        out[i] = ev(trees)
-    return out
+def _validator(result: ExtractionResult, obs: Trajectory, ranged) -> RangedEvaluator:
+    """Scores on fresh streams (the search's seed + 1), VALIDATION_REPLICATES runs per
+    tree from starts around the observed first frame, with the search's normaliser."""
+    search = dataclasses.replace(
+        result.search,
+        seed=result.search.seed + 1,
+        replicates=max(VALIDATION_REPLICATES, result.search.replicates),
+        start_noise=max(result.search.start_noise, VALIDATION_START_NOISE * result.sim.radius),
+    )
+    base = build_evaluator(
+        obs, search, ranged.base.config, metric_sensing=ranged.base.metric_sensing
+    )
+    base.norm = result.normaliser
+    return RangedEvaluator(base, ranged.ranges)
 
 
-def fit_sensing(result: ExtractionResult, obs: Trajectory) -> SensingFit | None:
-    """The range that lets the best trees holding `separation` reproduce ``obs`` best;
-    None when no tree among the best senses at a range (then it is not identifiable)."""
-    trees = _candidates(result)
-    if not trees or result.normaliser is None:
-        return None
-    body = 2 * result.sim.radius
-    grid = np.array(SENSING_GRID) * body
-    scores = _scores(result, obs, trees, grid)
-    i = int(np.argmin(scores.min(axis=1)))
-    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
-    extra = np.geomspace(lo, hi, REFINE + 2)[1:-1]
-    ranges = np.concatenate([grid, extra])
-    scores = np.concatenate([scores, _scores(result, obs, trees, extra)])
-    best = scores.min(axis=1)
-    b = float(best.min())
-    tied = ranges[best <= b + max(1e-9, _TIE * abs(b))]
-    low, high = float(tied.min()), float(tied.max())
-    k = int(np.argmin(best))
-    j = int(np.argmin(scores[k]))
-    return SensingFit(float(np.sqrt(low * high)), low, high, trees[j], b, len(ranges))
+def fit_sensing(result: ExtractionResult, obs: Trajectory, ranged: RangedEvaluator) -> SensingFit:
+    """After a search through ``ranged``: refine the best trees' ranges, score the
+    finalists on fresh streams at their ranges and keep the best there; if it holds
+    `separation`, fit its range again on those streams (their scores are smooth in the
+    range, one run's are not when the swarm is chaotic)."""
+    ranking = [t for t, _ in ranged.ranking()]
+    for t in [t for t in ranking if _SEPARATION in t.leaves][:TREES]:
+        ranged.refine(t)
+    finalists = _finalists(ranged)
+    val = _validator(result, obs, ranged)
+    fresh = {}
+    for t in finalists:
+        fresh[t.canonical] = float(val.at(ranged.scores[t.canonical][1])([t])[0])
+    tree = min(finalists, key=lambda t: (fresh[t.canonical], t.canonical))
+    validation = {t.text: fresh[t.canonical] for t in finalists}
+    score, sensing = ranged.scores[tree.canonical]
+    if _SEPARATION not in tree.leaves:
+        return SensingFit(tree, sensing, score, sensing, sensing, validation, 0)
+    val([tree])  # the searched range and the grid
+    val.refine(tree)
+    best, sensing = val.scores[tree.canonical]
+    tried = val.tried[tree.canonical]
+    tied = [s for s, f in tried.items() if f <= best + max(1e-9, _TIE * abs(best))]
+    return SensingFit(tree, sensing, score, min(tied), max(tied), validation, len(tried))
