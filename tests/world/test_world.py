@@ -9,10 +9,18 @@ import pytest
 
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.observation import read_trajectory, write_csv_long, write_trajectory
+from swarmrules.search import build_evaluator
 from swarmrules.synthetic import observe
 from swarmrules.trees import parse_tree
 from swarmrules.world import extract_in_world, given_by_file, infer_world
-from swarmrules.world.estimate import tick_frames, wall_sides
+from swarmrules.world.estimate import (
+    closest_approach_radius,
+    tick_frames,
+    unwrap,
+    wall_sides,
+    wrap_jumps,
+)
+from swarmrules.world.sensing import RangedEvaluator
 
 EXHAUSTIVE = SearchConfig(method="exhaustive", leaves=3)
 
@@ -179,3 +187,107 @@ def test_overlapping_start_warns(planted, tmp_path):
     traj = read_trajectory(path, fps=2.0)
     _, _, warnings = infer_world(traj, {"radius": (0.05, "--radius")})
     assert any("overlap in the first frame" in w for w in warnings)
+
+
+# --- periodic worlds and the sensing range ------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def torus():
+    """A planted periodic world: radius 4 cm, 0.2 m/s, ticks of 0.4 s, a 1.2 m torus."""
+    world = {"radius": 0.04, "sensing": 0.08, "speed": 0.2, "tick": 0.4}
+    cfg = SimConfig(arena=(1.2, 1.2), agents=20, ticks=60, boundary="periodic", **world)
+    return cfg, observe(parse_tree("north_east, random, clustering"), cfg, 5)
+
+
+def periodic_camera(ticks: np.ndarray, k: int, period: float) -> np.ndarray:
+    """k frames per tick on a torus: linear the short way round, wrapped."""
+    d = np.diff(ticks, axis=0)
+    d -= period * np.round(d / period)
+    f = (np.arange(k) / k)[None, :, None, None]
+    inner = (ticks[:-1, None] + f * d[:, None]).reshape(-1, *ticks.shape[1:])
+    return np.concatenate([np.mod(inner, period), ticks[-1:]])
+
+
+def test_planted_periodic_world_inferred_from_csv_in_mm(torus, tmp_path):
+    cfg, truth = torus
+    frames = periodic_camera(truth.positions, 3, 1.2) * 1000.0
+    path = csv_file(tmp_path / "t.csv", frames, (1200.0, 1200.0))
+    world, ticked, _ = infer_world(read_trajectory(path, fps=7.5))  # 3 frames per 0.4 s
+    assert world.boundary.value == "periodic"
+    assert world.tick_frames == 3 and world.tick.value == pytest.approx(0.4)
+    np.testing.assert_allclose(world.arena.value, (1200.0, 1200.0), rtol=1e-9)
+    assert world.speed.value == pytest.approx(200.0, rel=1e-6)  # mm/s
+    # contacts across the seam count: minimum-image approaches
+    assert world.radius.value == pytest.approx(40.0, rel=0.01)
+
+
+def test_closest_approach_across_the_seam_by_hand():
+    pos = np.array([[[0.1, 5.0], [9.7, 5.0], [5.0, 1.0]]] * 3)  # 0.4 apart across x = 0
+    assert closest_approach_radius(pos)[0] == pytest.approx(np.hypot(4.7, 4.0) / 2)
+    assert closest_approach_radius(pos, (10.0, 10.0))[0] == pytest.approx(0.2)
+
+
+def test_a_fast_agent_wraps_far_into_the_other_side():
+    """An agent that moves a fifth of the torus per frame leaves 5% from one edge and
+    lands 15% into the other: a jump (the others stand still across the extent)."""
+    x = np.array([0.0, 2.0, 4.0, 6.0, 8.0, 9.5, 1.5, 3.5])
+    still = np.linspace(0.0, 9.5, 9)
+    pos = np.empty((8, 10, 2))
+    pos[:, 1:] = np.column_stack([still, still])
+    pos[:, 0] = np.column_stack([x, np.full(8, 5.0)])
+    jumps = wrap_jumps(pos)
+    assert jumps[5, 0, 0] and jumps.sum() == 1
+    steps = np.diff(unwrap(pos, (10.0, 10.0))[:, 0, 0])
+    np.testing.assert_allclose(steps, [2.0, 2.0, 2.0, 2.0, 1.5, 2.0, 2.0])
+
+
+def test_ranged_evaluator_leaves_trees_without_separation_as_searched(planted):
+    cfg, truth = planted
+    search = SearchConfig(method="exhaustive", leaves=1)
+    plain = build_evaluator(truth, search, cfg)
+    ranged = RangedEvaluator(build_evaluator(truth, search, cfg), [0.05, 0.2])
+    trees = [parse_tree(a) for a in ("random", "north_east", "separation", "clustering")]
+    got, want = ranged(trees), plain(trees)
+    keep = [0, 1, 3]
+    np.testing.assert_array_equal(got[keep], want[keep])  # bit for bit
+    sep = ranged.tried[parse_tree("separation").canonical]
+    assert sorted(sep) == [0.05, 0.1, 0.2] and got[2] == min(sep.values())
+
+
+def test_separation_range_fitted_with_the_tree(tmp_path):
+    """A planted `separation` at 2.5 body lengths (the search starts at one): the tree
+    and the range within 5% come back from a CSV in mm."""
+    world = {"radius": 0.05, "sensing": 0.25, "speed": 0.04, "tick": 1.0}
+    cfg = SimConfig(arena=(1.6, 1.6), agents=30, ticks=60, **world)
+    tree = parse_tree("separation, north_east")
+    truth = observe(tree, cfg, 2)
+    path = csv_file(tmp_path / "s.csv", truth.positions * 1000.0, (1600.0, 1600.0))
+    found = extract_in_world(
+        read_trajectory(path, fps=1.0), SearchConfig(method="exhaustive", leaves=2)
+    )
+    assert found.result.tree.canonical == tree.canonical
+    assert found.world.sensing.value == pytest.approx(250.0, rel=0.05)
+    assert found.world.sensing.confidence != "none"
+
+
+def test_same_tree_and_world_on_a_torus_in_m_mm_and_px(torus, tmp_path):
+    cfg, truth = torus
+    frames = periodic_camera(truth.positions, 2, 1.2)
+    found = []
+    for name, factor in (("m", 1.0), ("mm", 1000.0)):
+        path = csv_file(tmp_path / f"{name}.csv", frames * factor, cfg.arena)
+        found.append(extract_in_world(read_trajectory(path, fps=5.0), EXHAUSTIVE))
+    px = frames * 150.0  # idtracker.ai: 150 px/m, y down
+    px[..., 1] = 1.2 * 150.0 - px[..., 1]
+    path = tmp_path / "px.npy"
+    np.save(path, px)
+    os.chmod(path, 0o600)
+    found.append(extract_in_world(read_trajectory(path, fps=5.0), EXHAUSTIVE))
+    assert {f.result.tree.canonical for f in found} == {
+        parse_tree("north_east, random, clustering").canonical
+    }
+    assert {f.world.boundary.value for f in found} == {"periodic"}
+    periods = np.array([f.world.arena.value for f in found]) / [[1.0], [1000.0], [150.0]]
+    np.testing.assert_allclose(periods, periods[[0]].repeat(3, axis=0), rtol=1e-9)
+    np.testing.assert_allclose(periods, 1.2, rtol=1e-3)

@@ -7,19 +7,37 @@ of test_B (a pickled dict: ``trajectories`` (508, 8, 2) pixels, x right, y down,
 where idtracker.ai has no position; ``body_length`` 58 px). Third-party data is never
 committed: it is downloaded with ``pip download`` into a cache (``/work/cache/wheels`` or
 another folder holding the wheels is reused when present) and the member unzipped.
+
+Two periodic Vicsek simulators from PyPI (issue 10) are fetched the same way and run
+from their unpacked files, never installed: pyvicsek 0.3.0 (import name ``vicsek``, a
+wheel) and vicsekerel 1.0.0 (an sdist; its animation module, which needs IPython, is
+replaced by a stub).
 """
 
 from __future__ import annotations
 
+import importlib
 import os
+import shutil
 import subprocess
 import sys
+import tarfile
+import types
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["WHEELS", "cache_dir", "fetch_member", "reference_trajectories"]
+__all__ = [
+    "WHEELS",
+    "PACKAGES",
+    "cache_dir",
+    "fetch_member",
+    "fetch_package",
+    "reference_trajectories",
+    "pyvicsek_run",
+    "vicsekerel_run",
+]
 
 WHEELS = {
     "idtrackerai": "6.0.14",
@@ -33,6 +51,7 @@ MEMBERS = {
         "trajectorytools/data/test_trajectories_idtrackerai.npy",
     ),
 }
+PACKAGES = {"pyvicsek": "0.3.0", "vicsekerel": "1.0.0"}  # periodic Vicsek simulators
 _SHARED = Path("/work/cache/wheels")
 
 
@@ -42,10 +61,10 @@ def cache_dir() -> Path:
     return Path(root) if root else Path.home() / ".cache" / "swarmrules"
 
 
-def _wheel(package: str, folder: Path) -> Path:
-    """The wheel of ``package`` (pinned in WHEELS), downloaded into ``folder`` if needed.
-    Raises OSError when the registry cannot be reached."""
-    pattern = f"{package}-{WHEELS[package]}-*.whl"
+def _download(package: str, version: str, pattern: str, folder: Path) -> Path:
+    """The file of ``package==version`` matching ``pattern`` in ``folder`` (or the shared
+    cache), downloaded with pip if needed. Raises OSError when the registry cannot be
+    reached."""
     for where in (folder, _SHARED):
         found = sorted(where.glob(pattern)) if where.is_dir() else []
         if found:
@@ -53,13 +72,42 @@ def _wheel(package: str, folder: Path) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     done = subprocess.run(
         [sys.executable, "-m", "pip", "download", "--no-deps", "--quiet", "-d", str(folder),
-         f"{package}=={WHEELS[package]}"],
+         f"{package}=={version}"],
         capture_output=True, text=True, check=False,
     )  # fmt: skip
     found = sorted(folder.glob(pattern))
     if done.returncode or not found:
-        raise OSError(f"pip download {package}=={WHEELS[package]} failed: {done.stderr[-300:]}")
+        raise OSError(f"pip download {package}=={version} failed: {done.stderr[-300:]}")
     return found[0]
+
+
+def _wheel(package: str, folder: Path) -> Path:
+    """The wheel of ``package`` (pinned in WHEELS), downloaded into ``folder`` if needed."""
+    version = WHEELS[package]
+    return _download(package, version, f"{package}-{version}-*.whl", folder)
+
+
+def fetch_package(name: str, cache: Path | None = None) -> Path:
+    """The folder holding the unpacked code of one of PACKAGES (a wheel's files, or an
+    sdist's top folder), to import from."""
+    cache = cache or cache_dir()
+    version = PACKAGES[name]
+    out = cache / "packages" / f"{name}-{version}"
+    if not out.is_dir():
+        archive = _download(name, version, f"{name}-{version}*", cache / "wheels")
+        part = out.with_name(out.name + ".part")
+        shutil.rmtree(part, ignore_errors=True)
+        part.mkdir(parents=True)
+        if archive.suffix == ".whl":
+            with zipfile.ZipFile(archive) as z:
+                z.extractall(part / "files")
+        else:  # an sdist: name-version/ with the package inside
+            with tarfile.open(archive) as t:
+                t.extractall(part, filter="data")
+            (part / f"{name}-{version}").rename(part / "files")
+        (part / "files").replace(out)
+        part.rmdir()
+    return out
 
 
 def fetch_member(name: str, cache: Path | None = None) -> Path:
@@ -83,3 +131,49 @@ def reference_trajectories(cache: Path | None = None) -> tuple[np.ndarray, float
     record = np.load(fetch_member("test_trajectories_idtrackerai.npy", cache), allow_pickle=True)
     record = record.item()
     return np.asarray(record["trajectories"], dtype=np.float64), float(record["body_length"])
+
+
+def _import(root: Path, module: str):
+    if str(root) not in sys.path:
+        sys.path.insert(0, str(root))
+    return importlib.import_module(module)
+
+
+def pyvicsek_run(
+    n: int, length: float, speed: float, noise: float, reach: float, steps: int, seed: int
+) -> np.ndarray:
+    """(steps + 1, n, 2) positions of pyvicsek's Vicsek model on a periodic square of
+    side ``length`` (one step per unit time)."""
+    vicsek = _import(fetch_package("pyvicsek"), "vicsek")
+    particles = vicsek.initialize_random_particles(n, length, speed, 2, seed=seed)
+    model = vicsek.Vicsek(length, particles, reach, speed, noise, seed=seed + 1)
+    out = [model.positions.copy()]
+    for _ in range(steps):
+        model.step()
+        out.append(model.positions.copy())
+    return np.stack(out)
+
+
+def vicsekerel_run(
+    n: int, size: tuple[float, float], speed: float, noise: float, reach: float, dt: float,
+    time: float, seed: int,
+) -> np.ndarray:  # fmt: skip
+    """(frames, n, 2) positions of vicsekerel's Vicsek model on a periodic W x H arena
+    (``Model.iterations_data``, one frame every ``dt``). vicsekerel draws from numpy's
+    global generator: it is seeded with ``seed`` and restored after."""
+    root = fetch_package("vicsekerel")
+    if "vicsekerel" not in sys.modules:
+        package = types.ModuleType("vicsekerel")
+        package.__path__ = [str(root / "vicsekerel")]
+        stub = types.ModuleType("vicsekerel.animation")
+        stub.Animation = None  # the video writer needs IPython; never called here
+        sys.modules.update({"vicsekerel": package, "vicsekerel.animation": stub})
+    model_mod = _import(root, "vicsekerel.model")
+    state = np.random.get_state()  # noqa: NPY002 (vicsekerel uses the global generator)
+    try:
+        np.random.seed(seed)  # noqa: NPY002
+        model = model_mod.Model(list(size), n, speed, reach, noise, dt, time)
+        model.run_simulation()
+    finally:
+        np.random.set_state(state)  # noqa: NPY002
+    return np.stack(model.iterations_data)[..., :2]

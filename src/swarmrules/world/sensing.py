@@ -31,6 +31,9 @@ VALIDATION_REPLICATES = 16  # fresh runs per finalist
 # deterministic tree is scored by the spread of its runs too, as a stochastic one is
 VALIDATION_START_NOISE = 1e-3
 FINALISTS = 3  # best trees of the search validated, besides those below
+# a finalist replaces the search's best tree only when it scores this much better on the
+# fresh streams: among several finalists one can still beat the true tree by chance
+MARGIN = 0.05
 _TIE = 0.02  # scores within 2% of the best (and 1e-9) count as equally good
 _SEPARATION = ACTIONS.index("separation")
 _RANDOM = ACTIONS.index("random")
@@ -193,6 +196,9 @@ def fit_sensing(result: ExtractionResult, obs: Trajectory, ranged: RangedEvaluat
     for t in finalists:
         fresh[t.canonical] = float(val.at(ranged.scores[t.canonical][1])([t])[0])
     tree = min(finalists, key=lambda t: (fresh[t.canonical], t.canonical))
+    first = finalists[0]  # the search's best: replaced only by a clearly better one
+    if fresh[tree.canonical] > (1 - MARGIN) * fresh[first.canonical]:
+        tree = first
     validation = {t.text: fresh[t.canonical] for t in finalists}
     score, sensing = ranged.scores[tree.canonical]
     if _SEPARATION not in tree.leaves:
