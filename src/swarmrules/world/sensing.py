@@ -31,6 +31,7 @@ VALIDATION_REPLICATES = 16  # fresh runs per finalist
 # deterministic tree is scored by the spread of its runs too, as a stochastic one is
 VALIDATION_START_NOISE = 1e-3
 FINALISTS = 3  # best trees of the search validated, besides those below
+RANGES = 3  # a finalist holding `separation` is validated at its best ranges in the search
 # a finalist replaces the search's best tree only when it scores this much better on the
 # fresh streams: among several finalists one can still beat the true tree by chance
 MARGIN = 0.05
@@ -194,7 +195,12 @@ def fit_sensing(result: ExtractionResult, obs: Trajectory, ranged: RangedEvaluat
     val = _validator(result, obs, ranged)
     fresh = {}
     for t in finalists:
-        fresh[t.canonical] = float(val.at(ranged.scores[t.canonical][1])([t])[0])
+        if _SEPARATION in t.leaves:  # its RANGES best ranges in the search
+            tried = ranged.tried[t.canonical]
+            val.score_at([t], sorted(tried, key=tried.get)[:RANGES])
+            fresh[t.canonical] = val.scores[t.canonical][0]
+        else:
+            fresh[t.canonical] = float(val([t])[0])
     tree = min(finalists, key=lambda t: (fresh[t.canonical], t.canonical))
     first = finalists[0]  # the search's best: replaced only by a clearly better one
     if fresh[tree.canonical] > (1 - MARGIN) * fresh[first.canonical]:
@@ -203,7 +209,7 @@ def fit_sensing(result: ExtractionResult, obs: Trajectory, ranged: RangedEvaluat
     score, sensing = ranged.scores[tree.canonical]
     if _SEPARATION not in tree.leaves:
         return SensingFit(tree, sensing, score, sensing, sensing, validation, 0)
-    val([tree])  # the searched range and the grid
+    val.score_at([tree], [ranged.base.config.sensing, *ranged.ranges])
     val.refine(tree)
     best, sensing = val.scores[tree.canonical]
     tried = val.tried[tree.canonical]
