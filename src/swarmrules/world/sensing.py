@@ -30,7 +30,7 @@ VALIDATION_REPLICATES = 16  # fresh runs per finalist
 # the radius): in an inferred world no run replays the observation exactly, so a
 # deterministic tree is scored by the spread of its runs too, as a stochastic one is
 VALIDATION_START_NOISE = 1e-3
-FINALISTS = 5  # best trees of the search validated, and as many without `random`
+FINALISTS = 3  # best trees of the search validated, besides those below
 RANGES = 3  # a finalist holding `separation` is validated at its best ranges in the search
 # a finalist replaces the search's best tree only when it scores this much better on the
 # fresh streams: among several finalists one can still beat the true tree by chance
@@ -183,36 +183,6 @@ def _validator(result: ExtractionResult, obs: Trajectory, ranged) -> RangedEvalu
     return RangedEvaluator(base, ranged.ranges)
 
 
-def _fresh(val: RangedEvaluator, ranged: RangedEvaluator, tree: Tree, ranges=None) -> float:
-    """A tree's score on the fresh streams; holding `separation`, the best at its
-    ``ranges`` (default RANGES) best ranges in the search."""
-    if _SEPARATION not in tree.leaves:
-        return float(val([tree])[0])
-    tried = ranged.tried[tree.canonical]
-    val.score_at([tree], sorted(tried, key=tried.get)[: ranges or RANGES])
-    return val.scores[tree.canonical][0]
-
-
-def _better(tree: Tree, others: list[Tree], fresh: dict) -> Tree:
-    """``tree``, or the best of ``others`` on the fresh streams when it scores MARGIN
-    better."""
-    if not others:
-        return tree
-    best = min(others, key=lambda t: (fresh[t.canonical], t.canonical))
-    return best if fresh[best.canonical] <= (1 - MARGIN) * fresh[tree.canonical] else tree
-
-
-def _variants(tree: Tree, seen: dict) -> list[Tree]:
-    """The trees that differ from ``tree`` in one leaf, not yet in ``seen``."""
-    out: dict[tuple, Tree] = {}
-    for i in range(len(tree.leaves)):
-        for a in range(len(ACTIONS)):
-            t = Tree(tree.leaves[:i] + (a,) + tree.leaves[i + 1 :])
-            if t.canonical not in seen:
-                out.setdefault(t.canonical, t)
-    return list(out.values())
-
-
 def fit_sensing(result: ExtractionResult, obs: Trajectory, ranged: RangedEvaluator) -> SensingFit:
     """After a search through ``ranged``: refine the best trees' ranges, score the
     finalists on fresh streams at their ranges and keep the best there; if it holds
@@ -223,15 +193,19 @@ def fit_sensing(result: ExtractionResult, obs: Trajectory, ranged: RangedEvaluat
         ranged.refine(t)
     finalists = _finalists(ranged)
     val = _validator(result, obs, ranged)
-    fresh = {t.canonical: _fresh(val, ranged, t) for t in finalists}
-    tree = _better(finalists[0], finalists, fresh)  # the search's best, unless beaten
-    # one step of local search on the fresh streams: the search's single runs may have
-    # ranked the true tree far down, but it differs from the chosen in one leaf
-    variants = _variants(tree, fresh)
-    ranged(variants)  # their ranges in the search (cached for the trees it saw)
-    fresh |= {t.canonical: _fresh(val, ranged, t) for t in variants}
-    tree = _better(tree, variants, fresh)
-    validation = {Tree(c).text: f for c, f in fresh.items()}
+    fresh = {}
+    for t in finalists:
+        if _SEPARATION in t.leaves:  # its RANGES best ranges in the search
+            tried = ranged.tried[t.canonical]
+            val.score_at([t], sorted(tried, key=tried.get)[:RANGES])
+            fresh[t.canonical] = val.scores[t.canonical][0]
+        else:
+            fresh[t.canonical] = float(val([t])[0])
+    tree = min(finalists, key=lambda t: (fresh[t.canonical], t.canonical))
+    first = finalists[0]  # the search's best: replaced only by a clearly better one
+    if fresh[tree.canonical] > (1 - MARGIN) * fresh[first.canonical]:
+        tree = first
+    validation = {t.text: fresh[t.canonical] for t in finalists}
     score, sensing = ranged.scores[tree.canonical]
     if _SEPARATION not in tree.leaves:
         return SensingFit(tree, sensing, score, sensing, sensing, validation, 0)
