@@ -73,7 +73,8 @@ def add_parser(sub) -> None:
         "--no-sensing-fit",
         dest="sensing_fit",
         action="store_false",
-        help="do not fit the sensing range with the tree (keep one body length)",
+        help="do not fit the sensing range with the tree nor score the finalists on "
+        "fresh runs: one plain search at one body length",
     )
     r = p.add_argument_group("report and confidence")
     r.add_argument("--no-report", action="store_true", help="no report.html or figures in -o")
