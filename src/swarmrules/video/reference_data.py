@@ -102,8 +102,9 @@ def fetch_package(name: str, cache: Path | None = None) -> Path:
             with zipfile.ZipFile(archive) as z:
                 z.extractall(part / "files")
         else:  # an sdist: name-version/ with the package inside
-            with tarfile.open(archive) as t:
-                t.extractall(part, filter="data")
+            with tarfile.open(archive) as t:  # the "data" filter from Python 3.11.4
+                safe = {"filter": "data"} if hasattr(tarfile, "data_filter") else {}
+                t.extractall(part, **safe)  # noqa: S202 (a pinned sdist from the registry)
             (part / f"{name}-{version}").rename(part / "files")
         (part / "files").replace(out)
         part.rmdir()
