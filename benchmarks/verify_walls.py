@@ -104,6 +104,18 @@ def _save(cases: list[dict], path: Path) -> None:
     np.savez(path, **arrays)
 
 
+def unpack_src(revision: str, folder: Path) -> Path:
+    """The ``src`` folder of a git revision, unpacked into ``folder``; returns its path."""
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", revision, "src"], check=True, capture_output=True
+    ).stdout
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "src.tar").write_bytes(archive)
+    with tarfile.open(folder / "src.tar") as tar:
+        tar.extractall(folder, filter="data")
+    return folder / "src"
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=2000, help="number of cases (default 2000)")
@@ -117,14 +129,9 @@ def main() -> None:
     cases = build_cases(args.cases, args.seed)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        archive = subprocess.run(
-            ["git", "-C", str(ROOT), "archive", args.base, "src"], check=True, capture_output=True
-        ).stdout
-        (tmp / "base.tar").write_bytes(archive)
-        with tarfile.open(tmp / "base.tar") as tar:
-            tar.extractall(tmp / "base", filter="data")
+        base_src = unpack_src(args.base, tmp / "base")
         _save(cases, tmp / "cases.npz")
-        env = {"PYTHONPATH": str(tmp / "base" / "src"), "PATH": "/usr/bin:/bin"}
+        env = {"PYTHONPATH": str(base_src), "PATH": "/usr/bin:/bin"}
         cmd = [sys.executable, __file__, "--run", str(tmp / "cases.npz"), str(tmp / "before.npz")]
         subprocess.run(cmd, check=True, env=env)
         before = np.load(tmp / "before.npz")

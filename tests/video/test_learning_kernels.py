@@ -36,6 +36,26 @@ def test_exposure_drift_is_not_noise():
     assert bgm.noise_sigma(frames, bg) == pytest.approx(1.5, abs=0.25)
 
 
+@pytest.mark.parametrize("polarity", ["dark", "light"])
+def test_differences_threshold_as_the_float_arrays(polarity):
+    """The table-driven masks equal cv2.compare on the float64 differences, pixel for
+    pixel, at every threshold, with drifts that push some levels past 0 and 255."""
+    import cv2
+
+    rng = np.random.default_rng(3)
+    bg = rng.integers(0, 256, (40, 50)).astype(np.uint8)
+    bg[0, :4] = [0, 1, 254, 255]
+    frames = rng.integers(0, 256, (4, 40, 50)).astype(np.uint8)
+    drift = np.array([0.0, -40.0, 37.0, 300.0])
+    diff = bgm.Differences(frames, bg, polarity, drift)
+    scale = bgm.reference_level(bg) / np.maximum(bg.astype(np.float32), 1.0)
+    floats = bgm.agent_difference(frames, bg, polarity) - drift[:, None, None] * scale
+    for t in (-500.0, -3.5, 0.0, 8.0, 30.25, 200.0, 1e4):
+        want = [cv2.compare(d, t, cv2.CMP_GT) for d in floats]
+        got = diff.masks(t)
+        assert all(np.array_equal(w, g) for w, g in zip(want, got, strict=True)), t
+
+
 def test_drift_moves_the_trigger():
     trigger = np.full((2, 2), 100, dtype=np.uint8)
     frame = np.array([[97, 103], [100, 110]], dtype=np.uint8)

@@ -24,6 +24,7 @@ from scipy import ndimage
 __all__ = [
     "median_background",
     "agent_difference",
+    "Differences",
     "frame_offsets",
     "noise_sigma",
     "choose_polarity",
@@ -56,6 +57,61 @@ def agent_difference(frames: np.ndarray, background: np.ndarray, polarity: str) 
     if polarity == "dark":
         diff = -diff
     return diff * (ref / np.maximum(bg, 1.0))
+
+
+class Differences:
+    """The agent differences of a few (k, h, w) uint8 frames less each frame's exposure
+    drift: ``agent_difference(frames, background, polarity) - drift * ref / background``
+    (float64, drift: (k,) in the relative units of agent_difference), thresholded by
+    ``masks(t)`` exactly as ``cv2.compare(d, t, CMP_GT)`` on it, without computing it.
+
+    The difference of a pixel depends only on its grey level f, its background level b
+    and its frame, so it is computed once on a 256 x 256 table of (f, b) per frame, with
+    the same float32 and float64 operations; the pixels of level b that pass a threshold
+    are then those below (dark agents) or above (light) one level c(b), and the mask is a
+    per-pixel comparison with c(background) (``cv2.LUT``): about 40 times less work for
+    a megapixel frame than the float arrays.
+    """
+
+    def __init__(self, frames, background: np.ndarray, polarity: str, drift) -> None:
+        self.frames, self.background, self.polarity = frames, background, polarity
+        levels = np.arange(256, dtype=np.float32)
+        # the operations of agent_difference, on every (f, b) pair
+        self._scale = reference_level(background) / np.maximum(levels, 1.0)  # float32
+        table = levels[:, None] - levels[None, :]
+        if polarity == "dark":
+            table = -table
+        self._table = table * self._scale[None, :]  # float32 [f, b]
+        self._drift = np.asarray(drift, dtype=np.float64).reshape(-1)
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def masks(self, t: float) -> list[np.ndarray]:
+        """(h, w) uint8 0/255 masks of the pixels whose difference exceeds t."""
+        return [self._mask(k, float(t)) for k in range(len(self.frames))]
+
+    def _mask(self, k: int, t: float) -> np.ndarray:
+        passes = (self._table - self._drift[k] * self._scale[None, :]) > t  # [f, b]
+        frame, n_pass = self.frames[k], passes.sum(axis=0)
+        dark = self.polarity == "dark"
+        # dark: level b passes for f < c(b); light: for f >= c(b) (rounding is monotone)
+        cut = n_pass if dark else 256 - n_pass
+        levels = np.arange(256)
+        if not (passes == ((levels[:, None] < cut) if dark else (levels[:, None] >= cut))).all():
+            return np.where(passes[frame, self.background], 255, 0).astype(np.uint8)
+        if dark:
+            trigger = cv2.LUT(self.background, np.minimum(cut, 255).astype(np.uint8))
+            mask = cv2.compare(frame, trigger, cv2.CMP_LT)
+            edge, level = cut == 256, 255  # every level passes: f = 255 too
+        else:
+            trigger = cv2.LUT(self.background, np.clip(cut - 1, 0, 255).astype(np.uint8))
+            mask = cv2.compare(frame, trigger, cv2.CMP_GT)
+            edge, level = cut == 0, 0  # every level passes: f = 0 too
+        if edge.any():
+            extra = (frame == level) & edge[self.background]
+            mask[extra] = 255
+        return mask
 
 
 def reference_level(background: np.ndarray) -> float:

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from threadpoolctl import threadpool_limits
 
 __all__ = ["Fragment", "IdentityResult", "assign_identities", "find_fragments", "headings"]
 
@@ -149,6 +150,15 @@ def _frames_of(f: Fragment, feats: np.ndarray) -> np.ndarray:
     return feats[f.start : f.stop, f.track]
 
 
+def _all_log_proba(model, feats: np.ndarray, lone: np.ndarray) -> np.ndarray:
+    """(frames, n, n) log probabilities of every identity for every lone (frame, track),
+    NaN elsewhere: one call of the model (each call has a fixed cost far above its
+    arithmetic)."""
+    out = np.full(lone.shape + (len(model.classes_),), np.nan)
+    out[lone] = _log_proba(model, feats[lone])
+    return out
+
+
 def _train(frags, core, feats) -> tuple[object, float]:
     """Model on the first global fragment, and its held-out accuracy (the last third of
     each fragment predicted from the first two thirds)."""
@@ -164,25 +174,26 @@ def _train(frags, core, feats) -> tuple[object, float]:
     return model, accuracy
 
 
-def _accumulate(frags, globals_, feats, n):
-    """(model, {fragment: identity}) grown over the global fragments (module doc): one
-    joins when each of its fragments gets a different identity, its most probable one
-    with a mean probability of at least ``CERTAIN``, clashing with no fragment labelled
-    before (same fragment, other identity; or same identity, overlapping in time)."""
+def _accumulate(frags, globals_, feats, lone, n):
+    """(log probabilities of the model (``_all_log_proba``), {fragment: identity}) grown
+    over the global fragments (module doc): one joins when each of its fragments gets a
+    different identity, its most probable one with a mean probability of at least
+    ``CERTAIN``, clashing with no fragment labelled before (same fragment, other
+    identity; or same identity, overlapping in time)."""
     label = {i: k for k, i in enumerate(globals_[0])}
-    model = _fit(*_training_set(frags, label, feats, n))
+    lp = _all_log_proba(_fit(*_training_set(frags, label, feats, n)), feats, lone)
     for members in globals_[1:]:
-        prob = np.stack([_mean_proba(model, frags[i], feats) for i in members])
+        prob = np.stack([_mean_proba(lp, frags[i]) for i in members])
         rows, cols = linear_sum_assignment(-prob)
         new = {members[r]: int(c) for r, c in zip(rows, cols, strict=True)}
         sure = (prob.argmax(axis=1)[rows] == cols).all() and prob[rows, cols].min() >= CERTAIN
         if sure and not _clashes(frags, label, new):
             label.update(new)
-            model = _fit(*_training_set(frags, label, feats, n))
-    return model, label
+            lp = _all_log_proba(_fit(*_training_set(frags, label, feats, n)), feats, lone)
+    return lp, label
 
 
-def _label_globals(frags, globals_, label: dict, model, feats) -> dict:
+def _label_globals(frags, globals_, label: dict, lp) -> dict:
     """Labels for the fragments of every global fragment, longest first: its N fragments
     are N different animals, so they are given the N identities jointly (optimal
     assignment on mean probability), fragments labelled before keeping theirs."""
@@ -193,7 +204,7 @@ def _label_globals(frags, globals_, label: dict, model, feats) -> dict:
         free_frags = [i for i in members if i not in fixed]
         if not free_frags or len(free_ids) != len(free_frags):
             continue
-        prob = np.stack([_mean_proba(model, frags[i], feats)[free_ids] for i in free_frags])
+        prob = np.stack([_mean_proba(lp, frags[i])[free_ids] for i in free_frags])
         rows, cols = linear_sum_assignment(-np.log(np.maximum(prob, 1e-9)))
         new = {free_frags[r]: free_ids[c] for r, c in zip(rows, cols, strict=True)}
         if not _clashes(frags, label, new):
@@ -201,8 +212,8 @@ def _label_globals(frags, globals_, label: dict, model, feats) -> dict:
     return label
 
 
-def _mean_proba(model, f: Fragment, feats) -> np.ndarray:
-    return np.exp(_log_proba(model, _frames_of(f, feats))).mean(axis=0)
+def _mean_proba(lp: np.ndarray, f: Fragment) -> np.ndarray:
+    return np.exp(_frames_of(f, lp)).mean(axis=0)
 
 
 def _clashes(frags, label: dict, new: dict) -> bool:
@@ -246,13 +257,16 @@ def assign_identities(
     motion = IdentityResult(tracks, np.tile(np.arange(n), (frames, 1)), frags, np.nan, False)
     if n < 2 or not globals_ or min(frags[i].frames for i in globals_[0]) < MIN_TRAIN:
         return motion
-    _, accuracy = _train(frags, globals_[0], feats)
-    motion.accuracy = accuracy
-    if accuracy < MIN_ACCURACY:
-        return motion
-    model, label = _accumulate(frags, globals_, feats, n)
-    label = _label_globals(frags, globals_, label, model, feats)
-    _label_fragments(frags, label, model, feats, n)
+    # one BLAS thread: on 2 shared cores OpenBLAS's second thread made the fits and
+    # predictions 4x slower (and its sums depend on the thread count)
+    with threadpool_limits(1):
+        _, accuracy = _train(frags, globals_[0], feats)
+        motion.accuracy = accuracy
+        if accuracy < MIN_ACCURACY:
+            return motion
+        lp, label = _accumulate(frags, globals_, feats, lone, n)
+    label = _label_globals(frags, globals_, label, lp)
+    _label_fragments(frags, label, lp, n)
     order = np.full((frames, n), -1)
     for f in frags:
         if f.identity >= 0:
@@ -264,14 +278,14 @@ def assign_identities(
     return IdentityResult(pos, order, frags, accuracy, True)
 
 
-def _label_fragments(frags, label, model, feats, n) -> None:
+def _label_fragments(frags, label, lp, n) -> None:
     """Give every fragment its identity and confidence (module doc), in place.
 
     Evidence: the mean log probability of each identity over the fragment's frames times
     at most ``EFFECTIVE_FRAMES`` (neighbouring frames of one fragment are nearly the same
     picture, not independent evidence), plus ``MOTION_BONUS`` for the identity the linker
     carried into it (the same track's fragment just before or after, once labelled)."""
-    mean = np.stack([_log_proba(model, _frames_of(f, feats)).mean(axis=0) for f in frags])
+    mean = np.stack([_frames_of(f, lp).mean(axis=0) for f in frags])
     evidence = mean * np.minimum([f.frames for f in frags], EFFECTIVE_FRAMES)[:, None]
     taken: list[list[tuple[int, int]]] = [[] for _ in range(n)]  # identity -> spans
 

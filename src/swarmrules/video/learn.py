@@ -18,9 +18,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
+from swarmrules.video.background import Differences
 from swarmrules.video.detect import MIN_BLOB, blob_pixels, find_blobs
 from swarmrules.video.split import shape_of
 
@@ -105,22 +105,22 @@ def _plateau(scores: list[float], slack: float) -> tuple[int, int]:
     return lo, hi
 
 
-def _measure(diff: np.ndarray, t: float, count: int):
+def _measure(diff: Differences, t: float, count: int):
     """(share of clean frames, agent area, clean flags, blobs, masks) at threshold t."""
-    masks = [cv2.compare(d, float(t), cv2.CMP_GT) for d in diff]
+    masks = diff.masks(t)
     blobs = [find_blobs(m, MIN_BLOB) for m in masks]
     clean, area = clean_frames([b.areas for b in blobs], count)
     return float(clean.mean()), area, clean, blobs, masks
 
 
-def learn_segmentation(diff: np.ndarray, count: int, floor: float, top: float) -> Segmentation:
-    """The segmentation of (k, h, w) float32 agent differences (drift removed, positive
-    where a pixel looks like an agent) of sample frames showing ``count`` agents;
-    thresholds from ``floor`` (noise) to ``top`` (the agents' contrast) are tried."""
-    diff = diff[:: max(1, diff.shape[0] // LEARN_FRAMES)][:LEARN_FRAMES]
+def learn_segmentation(diff: Differences, count: int, floor: float, top: float) -> Segmentation:
+    """The segmentation of the agent differences (drift removed, positive where a pixel
+    looks like an agent) of at most ``LEARN_FRAMES`` sample frames showing ``count``
+    agents; thresholds from ``floor`` (noise) to ``top`` (the agents' contrast) are
+    tried."""
     thresholds = np.geomspace(floor, max(top, 1.01 * floor), CANDIDATES)
     scores = [_measure(diff, t, count)[0] for t in thresholds]
-    lo, hi = _plateau(scores, 1.5 / diff.shape[0])
+    lo, hi = _plateau(scores, 1.5 / len(diff))
     # the plateau's geometric middle as a value, not one of the candidates: the choice
     # then does not hang on where the grid of candidates happens to fall
     t0 = float(math.sqrt(thresholds[lo] * thresholds[hi]))

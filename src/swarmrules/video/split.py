@@ -13,6 +13,7 @@ Missing starts are seeded by farthest-point sampling, deterministically.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from scipy.cluster.vq import vq
 
@@ -38,7 +39,53 @@ def farthest_seeds(points: np.ndarray, seeds: np.ndarray, k: int) -> np.ndarray:
     return np.stack(centres)
 
 
+@numba.njit(cache=True)
+def _lloyd_kernel(points, centres, iterations):
+    """Lloyd's iteration in compiled code, the arithmetic of ``_lloyd_loop`` step for step
+    (scipy's ``vq``: squared distances summed over u then v, the first centre winning a
+    tie; ``np.bincount``'s sums in point order). Returns (centres, labels, iterations
+    done, whether it stopped before an iteration that leaves a cluster empty)."""
+    m, k = points.shape[0], centres.shape[0]
+    label = np.zeros(m, dtype=np.intp)
+    for it in range(iterations):
+        count = np.zeros(k, dtype=np.int64)
+        sums = np.zeros((k, 2))
+        for i in range(m):
+            best, low = 0, np.inf
+            for j in range(k):
+                du = centres[j, 0] - points[i, 0]
+                dv = centres[j, 1] - points[i, 1]
+                d = du * du
+                d += dv * dv
+                if d < low:
+                    best, low = j, d
+            label[i] = best
+            count[best] += 1
+            sums[best, 0] += points[i, 0]
+            sums[best, 1] += points[i, 1]
+        if (count == 0).any():
+            return centres, label, it, True
+        shift = 0.0
+        for j in range(k):
+            for c in range(2):
+                new = sums[j, c] / count[j]
+                shift = max(shift, abs(new - centres[j, c]))
+                centres[j, c] = new
+        if shift < 0.01:
+            return centres, label, it + 1, False
+    return centres, label, iterations, False
+
+
 def _lloyd(points: np.ndarray, centres: np.ndarray, iterations: int):
+    """Lloyd's iteration from (k, 2) centres; returns (centres, (m,) labels). Compiled
+    (``_lloyd_kernel``) until a cluster is left empty, then ``_lloyd_loop``."""
+    out, label, done, empty = _lloyd_kernel(points, np.array(centres, dtype=np.float64), iterations)
+    if not empty:
+        return out, label
+    return _lloyd_loop(points, out, iterations - done)
+
+
+def _lloyd_loop(points: np.ndarray, centres: np.ndarray, iterations: int):
     """Lloyd's iteration from (k, 2) centres; returns (centres, (m,) labels)."""
     k = centres.shape[0]
     label = np.zeros(points.shape[0], dtype=np.intp)

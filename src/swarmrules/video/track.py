@@ -306,9 +306,8 @@ def _learn_counted(samples, background, surface, sigma, opts, path) -> Detection
 
     def learn(bg: np.ndarray) -> Segmentation:
         # the frame's drift, in the relative units of agent_difference
-        drift = _signed(bgm.frame_offsets(few, bg), polarity)[:, None, None]
-        scale = bgm.reference_level(bg) / np.maximum(bg.astype(np.float32), 1.0)
-        diff = bgm.agent_difference(few, bg, polarity) - drift * scale
+        drift = _signed(bgm.frame_offsets(few, bg), polarity)
+        diff = bgm.Differences(few, bg, polarity, drift)
         return learn_segmentation(diff, opts.count, floor, 2.0 * top)
 
     seg, static, bg = learn(background), 0, background
