@@ -26,9 +26,10 @@ import math
 import cv2
 import numpy as np
 
-__all__ = ["CROP_L", "CROP_W", "FEATURES", "describe"]
+__all__ = ["CROP_L", "CROP_W", "FEATURES", "describe", "turn_round"]
 
-CROP_L, CROP_W = 16, 6  # cells along and across the body
+CROP_L, CROP_W = 24, 8  # cells along and across the body
+SPAN_L, SPAN_W = 1.0, 0.3  # body lengths the crop covers along and across the body
 FEATURES = CROP_L * CROP_W + 3
 
 
@@ -55,9 +56,9 @@ def describe(
 
 
 def _crop(frame, cx, cy, theta, length, floor, polarity) -> np.ndarray:
-    """(CROP_W, CROP_L) contrast of the frame on a grid along the body axis, 1.2 lengths
-    long and 0.45 wide, centred on the blob; column j runs along ``theta``."""
-    span_l, span_w = 1.2 * length, 0.45 * length
+    """(CROP_W, CROP_L) contrast of the frame on a grid along the body axis, ``SPAN_L``
+    lengths long and ``SPAN_W`` wide, centred on the blob; column j runs along ``theta``."""
+    span_l, span_w = SPAN_L * length, SPAN_W * length
     c, s = math.cos(theta), math.sin(theta)
     # cell (j, i) -> source pixel: centre + (j - (L-1)/2) sl axis + (i - (W-1)/2) sw normal
     sl, sw = span_l / CROP_L, span_w / CROP_W
@@ -73,6 +74,16 @@ def _crop(frame, cx, cy, theta, length, floor, polarity) -> np.ndarray:
     ).astype(np.float32)
     contrast = (floor - crop) if polarity == "dark" else (crop - floor)
     return np.maximum(contrast, 0.0) / max(floor, 1.0)
+
+
+def turn_round(feats: np.ndarray, flip: np.ndarray) -> np.ndarray:
+    """(..., FEATURES) features with the crops of the agents where ``flip`` (...,) bool
+    seen from the other end: rotating the grid by pi about its centre maps cell (i, j)
+    onto (W-1-i, L-1-j), so the cells are reversed exactly."""
+    out = feats.copy()
+    cells = out[flip, : CROP_L * CROP_W].reshape(-1, CROP_W, CROP_L)
+    out[flip, : CROP_L * CROP_W] = cells[:, ::-1, ::-1].reshape(cells.shape[0], -1)
+    return out
 
 
 def _wrap(a: float) -> float:

@@ -33,7 +33,7 @@ from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory, resample
 from swarmrules.observation.formats import BOUNDARIES, WORLD_NUMBERS
 from swarmrules.video import background as bgm
-from swarmrules.video.appearance import FEATURES, describe
+from swarmrules.video.appearance import FEATURES, describe, turn_round
 from swarmrules.video.calibration import Calibration, calibrate, roi_slices
 from swarmrules.video.detect import (
     COMPACT,
@@ -543,6 +543,10 @@ def track_video(
     ids = None
     if looks is not None:
         lone, jumped, feats, axis = looks.arrays(len(tracked))
+        # the head settled by motion along each linker track, so that every crop is seen
+        # head first (the heavier end was the tail in 7% of test_B's crops)
+        ahead = headings(axis, pixels, 0.02 * model.gate)
+        feats = turn_round(feats, np.cos(ahead - axis) < 0)
         ids = assign_identities(pixels, lone, jumped, feats, 1.5 * model.gate)
     if ids is not None and ids.used:
         pixels, crossings = ids.positions, (0, 0)
