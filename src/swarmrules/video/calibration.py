@@ -19,13 +19,19 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from swarmrules.errors import InputError
 
-__all__ = ["Calibration", "find_arena_rect", "roi_slices", "calibrate"]
+__all__ = ["Calibration", "find_arena_circle", "find_arena_rect", "roi_slices", "calibrate"]
 
-EDGE_STEP = 12.0  # grey levels: a smaller step is lighting, not the arena's edge
+EDGE_STEP = 12.0  # grey levels: a smaller 4-pixel step is lighting, not the arena's edge
+FAINT_STEP = 6.0  # grey levels of a faint wall: a line, or a step between 12-pixel means
+FAINT_REACH = 12  # pixels either side of a faint wall compared
+CIRCLE_GRADIENT = 0.8  # grey levels per pixel: edge points of a round tank's wall
+CIRCLE_TRIES = 400  # random circles tried
+CIRCLE_COVER = 0.7  # share of a circle's arc its edge points must cover
 ASPECT_TOLERANCE = 0.05  # the rectangle's aspect may differ this much from --arena
 
 
@@ -38,6 +44,7 @@ class Calibration:
     scale: float
     arena: tuple[float, float]
     source: str
+    circle: tuple[float, float, float] | None = None  # (u, v, radius) px of a round tank
 
     @property
     def rect(self) -> tuple[float, float, float, float]:
@@ -59,12 +66,15 @@ class Calibration:
         return np.stack([u, v], axis=-1)
 
     def to_dict(self) -> dict:
-        return {
+        out = {
             "origin_px": [float(v) for v in self.origin],
             "px_per_m": float(self.scale),
             "arena_m": [float(v) for v in self.arena],
             "source": self.source,
         }
+        if self.circle is not None:
+            out["circle_px"] = [round(float(v), 2) for v in self.circle]
+        return out
 
 
 def roi_slices(rect: tuple[float, float, float, float], shape: tuple[int, int]):
@@ -110,11 +120,43 @@ def _edges(profile: np.ndarray) -> tuple[float, float]:
             s_hi = 0.0
         else:
             s_lo = 0.0
-    if abs(s_lo) >= EDGE_STEP:
-        lo = _crossing(p, i_lo)
-    if abs(s_hi) >= EDGE_STEP:
-        hi = _crossing(p, i_hi)
+    lo = _crossing(p, i_lo) if abs(s_lo) >= EDGE_STEP else _faint_edge(p, 0, half, +1, lo)
+    hi = _crossing(p, i_hi) if abs(s_hi) >= EDGE_STEP else _faint_edge(p, half, n, -1, hi)
     return lo, hi
+
+
+def _faint_edge(p: np.ndarray, a: int, b: int, inward: int, default: float) -> float:
+    """A low-contrast edge of the arena in p[a:b] (a tank wall seen through water: a dark
+    or light line, or a step, of ``FAINT_STEP`` grey levels or more), or ``default``.
+
+    A line at j differs by that much from the profile ``FAINT_REACH`` px on both sides; a
+    step changes the mean of the ``FAINT_REACH`` px on one side against the other (a
+    lighting ramp changes it by a level or two). The strongest of either is the edge; it
+    is placed where the profile crosses the mid-level on the arena's side (``inward``:
+    +1 when the arena lies at higher indices), so the arena stays inside the wall."""
+    r, n = FAINT_REACH, p.size
+    lo, hi = max(a, r), min(b, n - r)
+    if hi <= lo:
+        return default
+    j = np.arange(lo, hi)
+    out, inner = p[j - r], p[j + r]
+    if inward < 0:
+        out, inner = inner, out
+    line = np.maximum(np.minimum(out, inner) - p[j], p[j] - np.maximum(out, inner))
+    cs = np.concatenate(([0.0], np.cumsum(p)))
+    mean_in = (cs[j + 1 + r] - cs[j + 1]) / r if inward > 0 else (cs[j] - cs[j - r]) / r
+    mean_out = (cs[j] - cs[j - r]) / r if inward > 0 else (cs[j + 1 + r] - cs[j + 1]) / r
+    step = np.abs(mean_in - mean_out)
+    k = int(np.argmax(np.maximum(line, step)))
+    if max(line[k], step[k]) < FAINT_STEP:
+        return default
+    centre, level = int(j[k]), p[j[k] + inward * r]
+    mid = 0.5 * (p[centre] + level) if line[k] >= step[k] else 0.5 * (mean_in[k] + mean_out[k])
+    # walk inwards from the feature to where the profile crosses the mid-level
+    for q in range(centre, centre + inward * r, inward):
+        if (p[q] - mid) * (p[q + inward] - mid) <= 0 and p[q] != p[q + inward]:
+            return q + inward * (mid - p[q]) / (p[q + inward] - p[q])
+    return centre + inward * 0.5
 
 
 def _crossing(p: np.ndarray, i: int) -> float:
@@ -165,6 +207,7 @@ def calibrate(
     calibration is used. Raises InputError when metres cannot be recovered.
     """
     warnings: list[str] = []
+    circle = None
     if roi is None and arena is None and scale is None:
         if sidecar is not None:
             return sidecar, warnings
@@ -183,12 +226,16 @@ def calibrate(
         # --roi X Y W H counts whole pixels: its top-left pixel's edge is at X - 0.5.
         rect, source = (u0 - 0.5, v0 - 0.5, rw, rh), "region of interest"
     else:
-        rect, source = find_arena_rect(background), "arena found in the video"
+        circle = find_arena_circle(background)
+        if circle is not None:  # a round tank: its bounding square
+            rect, source = _square(circle), "round arena found in the video"
+        else:
+            rect, source = find_arena_rect(background), "arena found in the video"
     u0, v0, rw, rh = rect
     if scale is not None:
         s = float(scale)
         size = (arena[0], arena[1]) if arena is not None else (rw / s, rh / s)
-        return Calibration((u0, v0), s, size, f"{source}, scale given"), warnings
+        return Calibration((u0, v0), s, size, f"{source}, scale given", circle), warnings
     sx, sy = rw / arena[0], rh / arena[1]
     if abs(sx - sy) > ASPECT_TOLERANCE * max(sx, sy):
         warnings.append(
@@ -197,4 +244,106 @@ def calibrate(
             " the mean scale (check --arena or give --roi)"
         )
     s = 0.5 * (sx + sy)
-    return Calibration((u0, v0), s, (arena[0], arena[1]), f"{source}, arena size given"), warnings
+    cal = Calibration((u0, v0), s, (arena[0], arena[1]), f"{source}, arena size given", circle)
+    return cal, warnings
+
+
+def _square(circle: tuple[float, float, float]) -> tuple[float, float, float, float]:
+    u, v, r = circle
+    return (u - r, v - r, 2.0 * r, 2.0 * r)
+
+
+def find_arena_circle(background: np.ndarray, seed: int = 0) -> tuple[float, float, float] | None:
+    """(u, v, radius) pixels of a round tank in a (h, w) uint8 background, or None.
+
+    Edge points are the local maxima of the gradient of the background smoothed by a
+    2-pixel Gaussian, at least ``CIRCLE_GRADIENT`` grey levels per pixel (a faint 6-level
+    wall passes, the codec's blocks do not). A circle through 3 random points (RANSAC,
+    ``CIRCLE_TRIES`` draws, seeded) is scored by the share of its arc inside the frame
+    that edge points cover (in 5-degree bins, points within 2 px of it whose gradient
+    points along the radius); the best is refitted by least squares on its points. It is
+    the arena when that share is at least ``CIRCLE_COVER`` and the radius at least a
+    fifth of the frame (a rectangle's sides cover a quarter of any circle). A wall drawn
+    as a line has two flanks: the inner one is kept, as for a rectangle's rim."""
+    h, w = background.shape
+    pts = _edge_points(background)
+    if pts[0].size < 50:
+        return None
+    rng = np.random.default_rng(seed)
+    if pts[0].size > 6000:
+        pts = tuple(a[np.sort(rng.choice(pts[0].size, 6000, replace=False))] for a in pts)
+    best, cover = None, 0.0
+    rmin, rmax = 0.2 * min(h, w), 0.75 * max(h, w)
+    for _ in range(CIRCLE_TRIES):
+        pick = rng.choice(pts[0].size, 3, replace=False)
+        c = _circle_through(pts[0][pick], pts[1][pick])
+        if c is not None and rmin <= c[2] <= rmax:
+            got = _cover(pts, c, (h, w))
+            if got > cover:
+                best, cover = c, got
+    if best is None or cover < CIRCLE_COVER:
+        return None
+    for _ in range(2):
+        best = _fit_circle(pts, best)
+    for r in np.arange(best[2] - 10.0, best[2] - 2.5, 0.5):  # a line's inner flank
+        if _cover(pts, (best[0], best[1], r), (h, w)) >= CIRCLE_COVER:
+            best = _fit_circle(pts, (best[0], best[1], r))
+            break
+    return tuple(float(v) for v in best) if _cover(pts, best, (h, w)) >= CIRCLE_COVER else None
+
+
+def _edge_points(background: np.ndarray):
+    """(x, y, unit gradient x, unit gradient y) of the edge points (``find_arena_circle``)."""
+    sm = cv2.GaussianBlur(background.astype(np.float32), (0, 0), 2.0)
+    gx = cv2.Sobel(sm, cv2.CV_32F, 1, 0, ksize=3) / 8.0  # grey levels per pixel
+    gy = cv2.Sobel(sm, cv2.CV_32F, 0, 1, ksize=3) / 8.0
+    mag = np.hypot(gx, gy)
+    peak = mag >= cv2.dilate(mag, np.ones((3, 3), np.uint8))
+    ys, xs = np.nonzero(peak & (mag >= CIRCLE_GRADIENT))
+    g = mag[ys, xs]
+    return xs.astype(np.float64), ys.astype(np.float64), gx[ys, xs] / g, gy[ys, xs] / g
+
+
+def _circle_through(xs: np.ndarray, ys: np.ndarray):
+    """(u, v, r) of the circle through 3 points, None when they are in a line."""
+    (ax, bx, cx), (ay, by, cy) = xs, ys
+    d = 2.0 * (ax * (by - cy) + bx * (cy - ay) + cx * (ay - by))
+    if abs(d) < 1e-9:
+        return None
+    a2, b2, c2 = ax * ax + ay * ay, bx * bx + by * by, cx * cx + cy * cy
+    u = (a2 * (by - cy) + b2 * (cy - ay) + c2 * (ay - by)) / d
+    v = (a2 * (cx - bx) + b2 * (ax - cx) + c2 * (bx - ax)) / d
+    return u, v, math.hypot(ax - u, ay - v)
+
+
+def _on_circle(pts, c) -> np.ndarray:
+    """Which edge points lie within 2 px of circle c, their gradient along its radius."""
+    x, y, ux, uy = pts
+    dx, dy = x - c[0], y - c[1]
+    d = np.hypot(dx, dy)
+    return (np.abs(d - c[2]) <= 2.0) & (np.abs(dx * ux + dy * uy) >= 0.9 * np.maximum(d, 1e-9))
+
+
+def _cover(pts, c, shape: tuple[int, int], bins: int = 72) -> float:
+    """The share of circle c's 5-degree arcs inside the frame that hold an edge point."""
+    on = _on_circle(pts, c)
+    ang = np.arctan2(pts[1][on] - c[1], pts[0][on] - c[0])
+    hit = np.zeros(bins, dtype=bool)
+    hit[((ang + np.pi) / (2 * np.pi) * bins).astype(np.int64) % bins] = True
+    a = -np.pi + (np.arange(bins) + 0.5) * 2 * np.pi / bins
+    u, v = c[0] + c[2] * np.cos(a), c[1] + c[2] * np.sin(a)
+    inside = (u >= 2) & (u <= shape[1] - 3) & (v >= 2) & (v <= shape[0] - 3)
+    if inside.sum() < bins // 3:
+        return 0.0  # too little of it in the frame to tell
+    return float((hit & inside).sum() / inside.sum())
+
+
+def _fit_circle(pts, c) -> tuple[float, float, float]:
+    """Least-squares circle (algebraic: u^2 + v^2 = a u + b v + c) through c's points."""
+    on = _on_circle(pts, c)
+    x, y = pts[0][on], pts[1][on]
+    if x.size < 3:
+        return c
+    sol = np.linalg.lstsq(np.column_stack([x, y, np.ones_like(x)]), x * x + y * y, rcond=None)[0]
+    u, v = 0.5 * sol[0], 0.5 * sol[1]
+    return u, v, math.sqrt(max(sol[2] + u * u + v * v, 0.0))

@@ -520,7 +520,11 @@ def track_video(
     )
     warnings += cal_warnings
     rows, cols = roi_slices(cal.rect, full_bg.shape)
-    model = learn_model(samples[:, rows, cols], full_bg[rows, cols], opts, path)
+    region = arena_region(cal, rows, cols)
+    samples = samples[:, rows, cols]
+    if region is not None:  # nothing outside a round tank is looked at
+        samples = np.where(region > 0, samples, full_bg[rows, cols])
+    model = learn_model(samples, full_bg[rows, cols], opts, path)
     del samples
     learnt = time.perf_counter()
 
@@ -531,6 +535,8 @@ def track_video(
         if opts.max_frames is not None and f >= opts.max_frames:
             break
         mask = bgm.agent_mask(frame, model.trigger, model.polarity, model.offset(frame))
+        if region is not None:
+            cv2.bitwise_and(mask, region, dst=mask)
         det, groups, lone = frame_positions(mask, model, linker.predict())
         tracked.append(linker.update(det, groups))
         if looks is not None:
@@ -562,6 +568,16 @@ def track_video(
     timing = (elapsed, learnt - start)
     extra = (ids, heading)
     return _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings, extra)
+
+
+def arena_region(cal: Calibration, rows: slice, cols: slice) -> np.ndarray | None:
+    """(h, w) uint8 0/255 mask of the ROI's pixels inside a round tank (None: not round);
+    a pixel is inside when its centre is."""
+    if cal.circle is None:
+        return None
+    u, v, r = cal.circle
+    vv, uu = np.ogrid[rows.start : rows.stop, cols.start : cols.stop]
+    return np.where((uu - u) ** 2 + (vv - v) ** 2 <= r * r, 255, 0).astype(np.uint8)
 
 
 def _reorder(values: np.ndarray, order: np.ndarray) -> np.ndarray:
