@@ -96,6 +96,21 @@ def test_linker_keeps_identities_and_reacquires():
     np.testing.assert_allclose(back[1], [24.0, 16.0])
 
 
+def test_gate_widens_with_measured_speed():
+    """Four agents far apart moving 8 px per frame with a 5 px gate: at first the gate
+    misses them and they are re-acquired (a jump, a new fragment) in every frame; once
+    100 steps per frame are measured (8 px each), the gate becomes 4 x 8 = 32 px and they
+    are linked in every frame with no jump."""
+    linker = Linker(4, gate=5.0)
+    start = np.array([[0.0, 0.0], [0.0, 200.0], [0.0, 400.0], [0.0, 600.0]])
+    seen = []
+    for f in range(80):
+        out = linker.update(start + [8.0 * f, 0.0])
+        seen.append(np.isfinite(out[:, 0]).all() and not linker.jumped.any())
+    assert linker.gate == pytest.approx(32.0)
+    assert not any(seen[1:49]) and all(seen[50:])
+
+
 def test_bridge_gaps():
     pos = np.zeros((10, 2, 2))
     pos[:, 0, 0] = np.arange(10)

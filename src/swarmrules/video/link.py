@@ -13,6 +13,10 @@ A fixed number n of identities (the expected count). Each frame:
 4. detections still left over start the identities never seen yet; any others (more
    blobs than agents) are dropped.
 
+The gate widens with the agents' measured speed: every ``SPEED_EVERY`` frames it becomes
+``SPEED_FACTOR`` times the median of their recent steps per frame when that exceeds the
+gate given (a body length), so agents faster than their size stay linked.
+
 An identity without a detection has no position in that frame (NaN); ``bridge_gaps``
 fills the short gaps afterwards.
 
@@ -35,6 +39,10 @@ from scipy.optimize import linear_sum_assignment
 __all__ = ["Linker", "bridge_gaps", "crossing_events", "resolve_crossings"]
 
 MAX_COAST = 3  # frames of constant-velocity extrapolation at most
+SPEED_FACTOR = 4.0  # the gate is at least this many times the agents' median step
+SPEED_WINDOW = 2000  # recent steps the speed is measured on
+SPEED_EVERY = 25  # frames between updates of the gate
+SPEED_MIN_STEPS = 100  # steps measured before the gate may widen
 _FAR = 1e12
 
 
@@ -58,6 +66,9 @@ class Linker:
 
     def __init__(self, n: int, gate: float) -> None:
         self.n, self.gate = int(n), float(gate)
+        self.base_gate = self.gate
+        self.steps = np.zeros(SPEED_WINDOW)  # recent steps between consecutive frames
+        self.n_steps = 0
         self.last = np.full((self.n, 2), np.nan)
         self.vel = np.zeros((self.n, 2))
         self.missing = np.zeros(self.n, dtype=np.int64)
@@ -86,6 +97,8 @@ class Linker:
         free_det = np.ones(det.shape[0], dtype=bool)
         free_id = self.seen.copy()
         pred = self.predict()
+        was_seen = self.seen & (self.missing < MAX_COAST)
+        before, frames_ago = self.last.copy(), self.missing + 1
         for widen in (0.5, None):
             ids, dets = np.flatnonzero(free_id), np.flatnonzero(free_det)
             if ids.size == 0 or dets.size == 0:
@@ -106,12 +119,28 @@ class Linker:
             free_id[new_ids] = False
         lost = free_id & self.seen
         self.missing[lost] += 1
+        self._measure_speed(before, frames_ago, was_seen & ~free_id)
         self._record_tangles(groups, owner)
         self.owner = owner
         if new_ids.size:
             self.owner[pick] = new_ids
         self.frame += 1
         return out
+
+    def _measure_speed(self, before: np.ndarray, frames_ago: np.ndarray, moved: np.ndarray):
+        """Keep the steps per frame of the identities seen now and at most ``MAX_COAST``
+        frames ago (either pass: an agent the gate missed still moved that far), and every
+        ``SPEED_EVERY`` frames widen the gate to ``SPEED_FACTOR`` x their median when that
+        exceeds the gate given (agents faster than a quarter of a body length per frame).
+        The median, not a high percentile: the steps of identities handed to another
+        animal at a crossing are long, and a gate grown from them would grow on."""
+        step = np.linalg.norm(self.last[moved] - before[moved], axis=1) / frames_ago[moved]
+        at = (self.n_steps + np.arange(step.size)) % SPEED_WINDOW
+        self.steps[at] = step
+        self.n_steps += step.size
+        if self.frame % SPEED_EVERY == SPEED_EVERY - 1 and self.n_steps >= SPEED_MIN_STEPS:
+            recent = self.steps[: min(self.n_steps, SPEED_WINDOW)]
+            self.gate = max(self.base_gate, SPEED_FACTOR * float(np.median(recent)))
 
     def _record_tangles(self, groups: np.ndarray, owner: np.ndarray) -> None:
         for g in np.unique(groups[groups >= 0]):
