@@ -7,7 +7,10 @@ blob of two or three agents several starts are tried: where the tracker expects 
 agents (``priors``), and for two agents the blob's centre moved both ways along its major
 and along its minor axis. The split kept is the one whose clusters are most like one
 agent in shape (the eigenvalues of their pixel covariance against a single agent's, on a
-log scale); the tracker's guess wins ties within 10%. Larger piles use the priors alone.
+log scale); the tracker's guess wins ties within 10%. For two agents the blob cut through
+its centroid across each principal axis is scored too: Lloyd's iteration slides off the
+side-by-side split of two touching elongated bodies (a saddle of k-means) to the
+head-from-tail cut, from any start. Larger piles use the priors alone.
 Missing starts are seeded by farthest-point sampling, deterministically.
 """
 
@@ -180,7 +183,28 @@ def split_blob(
         score = _mismatch(points, label, k, shape)
         if score < best_score:
             best, best_score = centres, score
+    if k == 2:
+        for label in _axis_cuts(points):
+            score = _mismatch(points, label, k, shape)
+            if score < min(best_score, GOOD_SPLIT * k):  # only a cut into two whole bodies
+                best, best_score = _means(points, label, k), score
     return best
+
+
+def _axis_cuts(points: np.ndarray) -> list[np.ndarray]:
+    """Two-agent partitions that Lloyd's iteration cannot hold: the blob cut through its
+    centroid across each principal axis. Two elongated bodies side by side make one blob
+    about as long as one and twice as wide; the cut along its length separates them, but
+    it is a saddle of k-means, whose iteration slides off it to the head-from-tail cut
+    (lower variance) whatever its start."""
+    centre = points.mean(axis=0)
+    _, vec = np.linalg.eigh(np.cov(points.T))
+    return [((points - centre) @ vec[:, i] > 0).astype(np.intp) for i in (0, 1)]
+
+
+def _means(points: np.ndarray, label: np.ndarray, k: int) -> np.ndarray:
+    n = np.maximum(np.bincount(label, minlength=k), 1)
+    return np.stack([np.bincount(label, points[:, c], k) for c in range(2)], axis=1) / n[:, None]
 
 
 def _pad(points: np.ndarray, k: int) -> np.ndarray:
