@@ -1,8 +1,13 @@
-"""Elongated bodies touching side by side, drawn here with OpenCV (not the project's
-renderer): three pairs of identical dark ellipses swim along circles, apart, then side by
-side touching for 50 frames, then apart again. Two bodies side by side make one blob as
-long as one and twice as wide; it must be cut along its length, not head from tail, or
-the two identities of a pair are handed back and forth."""
+"""Elongated bodies touching and crossing, drawn here with OpenCV (not the project's
+renderer).
+
+- Side by side: three pairs of identical dark ellipses swim along circles, apart, then
+  side by side touching for 50 frames, then apart again. Two bodies side by side make one
+  blob as long as one and twice as wide; it must be cut along its length, not head from
+  tail, or the two identities of a pair are handed back and forth.
+- Crossing: four pairs of identical ellipses swim straight through one another in an X.
+  Their blobs overlap little and their split centres stay half a body apart, so the
+  crossing test made for discs never saw them."""
 
 import math
 
@@ -84,3 +89,51 @@ def test_touching_pairs_keep_their_identities(pairs):
         rows, cols = linear_sum_assignment(d)
         errors.append(d[rows, cols].max())
     assert max(errors) < 2.0, max(errors)
+
+
+def crossing_truth(frames: int = 100, speed: float = 1.5) -> tuple[np.ndarray, np.ndarray]:
+    """(frames, 8, 2) centres and (8,) headings: pair q crosses at frame 50 - 8 q."""
+    t = np.arange(frames)[:, None]
+    centres = [(140, 130), (420, 130), (140, 275), (420, 275)]
+    angles = [(0.0, 1.0), (0.3, 1.6), (0.0, 0.7), (1.2, 2.4)]
+    pos, head = [], []
+    for q, ((cx, cy), pair) in enumerate(zip(centres, angles, strict=True)):
+        for a in pair:
+            s = speed * (t - frames / 2 + 8 * q)
+            pos.append(np.concatenate([cx + s * math.cos(a), cy + s * math.sin(a)], axis=1))
+            head.append(a)
+    return np.stack(pos, axis=1), np.array(head)
+
+
+@pytest.fixture(scope="module")
+def crossings(tmp_path_factory):
+    path = tmp_path_factory.mktemp("cross") / "cross.mp4"
+    pos, head = crossing_truth()
+    rng = np.random.default_rng(0)
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (560, 400))
+    assert writer.isOpened()
+    for f in range(pos.shape[0]):
+        img = np.full((400, 560), 190.0, dtype=np.float32)
+        for (u, v), h in zip(pos[f], head, strict=True):
+            centre, axes = (round(u * 16), round(v * 16)), (round(LENGTH * 16), round(WIDTH * 16))
+            cv2.ellipse(img, centre, axes, math.degrees(h), 0, 360, 60.0, -1, cv2.LINE_AA, 4)
+        img = cv2.GaussianBlur(img, (0, 0), 0.7) + rng.normal(0, 1.5, img.shape)
+        writer.write(cv2.cvtColor(np.clip(img + 0.5, 0, 255).astype(np.uint8), cv2.COLOR_GRAY2BGR))
+    writer.release()
+    return path, pos
+
+
+def test_crossings_of_elongated_bodies_are_seen(crossings, monkeypatch):
+    """Identical bodies: motion alone must carry the identities (the appearance model is
+    switched off; here it would tell the bodies apart by the angle each keeps). Each X is
+    one crossing; with the disc diameter as the size, the events were cut in pieces
+    (6 for 4 crossings) and 83% of identities were kept, now 90%."""
+    from swarmrules.video import identity
+
+    monkeypatch.setattr(identity, "MIN_ACCURACY", 2.0)
+    path, pos = crossings
+    result = track_video(path, TrackOptions(count=8, scale=100.0))
+    assert result.summary["identity_model"] == "motion"
+    assert result.summary["crossings"] == 4
+    tracked = result.calibration.to_pixels(result.trajectory.positions)
+    assert identity_accuracy(pos, tracked, 5.0) >= 0.88

@@ -456,13 +456,17 @@ def frame_positions(
 def _overlapping(centres: np.ndarray, area: float, model: DetectionModel) -> np.ndarray:
     """(k,) which of a blob's k split centres belong to agents lying over one another:
     the blob is short of k agents' area by a quarter of one, and the centre is nearer
-    another than ``OVERLAP`` agent diameters (touching agents side by side are not)."""
+    another than ``OVERLAP`` agent sizes (touching agents side by side are not). The
+    size is the larger of the disc diameter of one agent's area and its body length:
+    two fish crossing in an X overlap little, and their split centres stay half a body
+    apart, which the diameter of a fish's area (a third of its length) never saw."""
     k = centres.shape[0]
     if area >= (k - 0.25) * model.agent_area:
         return np.zeros(k, dtype=bool)
     gap = np.linalg.norm(centres[:, None] - centres[None], axis=2)
     np.fill_diagonal(gap, np.inf)
-    return gap.min(axis=1) < OVERLAP * 2.0 * math.sqrt(model.agent_area / math.pi)
+    size = max(2.0 * math.sqrt(model.agent_area / math.pi), model.body_length)
+    return gap.min(axis=1) < OVERLAP * size
 
 
 def _first_pass(path: Path, opts: TrackOptions, luma: bool):
