@@ -10,7 +10,10 @@ pixels are scored against idtracker.ai's trajectories of the clip, counting only
 idtracker.ai has positions for (``evaluate.score_reference``): the share of frames with
 all 8 fish within 29 px (half a body length), idtracker.ai's identity accuracy (one
 global map of identities), the median error, the identity switches and frames/s (the
-whole ``track_video`` call, both passes, decoding included; best of ``--repeats``).
+whole ``track_video`` call, both passes, decoding included; best of ``--repeats``, and
+the first run of the process, which also loads the compiled split kernel).
+
+Measured (issue 11, load average 0.6 on 2 cores): BENCH_FIGURES
 """
 
 from __future__ import annotations
@@ -19,8 +22,6 @@ import argparse
 import json
 import os
 import time
-
-import numpy as np
 
 SCALE = 1000.0  # px/m: any scale will do, the figures are in pixels
 
@@ -41,17 +42,20 @@ def main() -> None:
         reference, body = reference_trajectories()
     except OSError as exc:
         raise SystemExit(f"error: cannot fetch idtracker.ai's test data: {exc}") from None
-    best, result = np.inf, None
+    times, result = [], None
     for _ in range(args.repeats):
         t0 = time.perf_counter()
         result = track_video(video, TrackOptions(count=8, scale=SCALE))
-        best = min(best, time.perf_counter() - t0)
+        times.append(time.perf_counter() - t0)
+    best = min(times)
     tracked = result.calibration.to_pixels(result.trajectory.positions)
     n = min(args.frames or len(reference), len(reference), len(tracked))
     row = score_reference(reference[:n], tracked[:n], 0.5 * body)
     row |= {
         "frames": int(result.summary["frames"]),
         "frames_per_second": result.summary["frames"] / best,
+        # the first run of a process also loads the compiled split kernel (numba cache)
+        "first_run_frames_per_second": result.summary["frames"] / times[0],
         "load_average": os.getloadavg()[0],
         "agent_area_px": result.model.agent_area,
     }
@@ -63,7 +67,8 @@ def main() -> None:
     print(f"  identity accuracy: {100 * row['identity_accuracy']:.2f}%")
     print(f"  median error: {row['median_error']:.2f} px; identity switches: {row['switches']}")
     print(
-        f"  {row['frames_per_second']:.0f} frames/s (decoding included; load average"
+        f"  {row['frames_per_second']:.0f} frames/s, the first run of the process"
+        f" {row['first_run_frames_per_second']:.0f} (decoding included; load average"
         f" {row['load_average']:.1f} on {os.cpu_count()} cores)"
     )
 
