@@ -16,17 +16,15 @@ option and with ``count=20``. Exits 1 when any differs.
 
 from __future__ import annotations
 
-import argparse
 import json
 import pickle
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from verify_walls import unpack_src
+from verify_walls import base_parser, run_base
 
 TIMINGS = {"seconds", "first_pass_seconds", "frames_per_second"}
 PX = {"scale": 1000.0}  # px/m for footage without a calibration: any scale will do
@@ -90,21 +88,15 @@ def _same(a, b) -> bool:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--base", default="main", help="git revision to compare with (main)")
-    parser.add_argument("--run", type=Path, nargs=2, help=argparse.SUPPRESS)  # subprocess mode
-    args = parser.parse_args()
+    args = base_parser(__doc__).parse_args()
     if args.run:
         run_cases(*args.run)
         return
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        base_src = unpack_src(args.base, tmp / "base")
         cases = make_cases(tmp)
         (tmp / "cases.json").write_text(json.dumps(cases))
-        env = {"PYTHONPATH": str(base_src), "PATH": "/usr/bin:/bin"}
-        cmd = [sys.executable, __file__, "--run", str(tmp / "cases.json"), str(tmp / "before")]
-        subprocess.run(cmd, check=True, env=env)
+        run_base(args.base, __file__, tmp / "cases.json", tmp / "before", tmp)
         run_cases(tmp / "cases.json", tmp / "after")
         before = pickle.loads((tmp / "before").read_bytes())
         after = pickle.loads((tmp / "after").read_bytes())

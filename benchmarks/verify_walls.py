@@ -104,24 +104,33 @@ def _save(cases: list[dict], path: Path) -> None:
     np.savez(path, **arrays)
 
 
-def unpack_src(revision: str, folder: Path) -> Path:
-    """The ``src`` folder of a git revision, unpacked into ``folder``; returns its path."""
+def base_parser(doc: str) -> argparse.ArgumentParser:
+    """The options every verification script has: --base, and --run (subprocess mode)."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
+    parser.add_argument("--base", default="main", help="git revision to compare with (main)")
+    parser.add_argument("--run", type=Path, nargs=2, help=argparse.SUPPRESS)  # subprocess mode
+    return parser
+
+
+def run_base(revision: str, script: str, cases: Path, target: Path, tmp: Path) -> None:
+    """Run ``script --run cases target`` with the ``src`` of a git revision (unpacked into
+    ``tmp``) as the importable swarmrules."""
     archive = subprocess.run(
         ["git", "-C", str(ROOT), "archive", revision, "src"], check=True, capture_output=True
     ).stdout
+    folder = tmp / "base"
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "src.tar").write_bytes(archive)
     with tarfile.open(folder / "src.tar") as tar:
         tar.extractall(folder, filter="data")
-    return folder / "src"
+    env = {"PYTHONPATH": str(folder / "src"), "PATH": "/usr/bin:/bin"}
+    subprocess.run([sys.executable, script, "--run", str(cases), str(target)], check=True, env=env)
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = base_parser(__doc__)
     parser.add_argument("--cases", type=int, default=2000, help="number of cases (default 2000)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the cases (default 0)")
-    parser.add_argument("--base", default="main", help="git revision to compare with (main)")
-    parser.add_argument("--run", type=Path, nargs=2, help=argparse.SUPPRESS)  # subprocess mode
     args = parser.parse_args()
     if args.run:
         run_cases(*args.run)
@@ -129,11 +138,8 @@ def main() -> None:
     cases = build_cases(args.cases, args.seed)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        base_src = unpack_src(args.base, tmp / "base")
         _save(cases, tmp / "cases.npz")
-        env = {"PYTHONPATH": str(base_src), "PATH": "/usr/bin:/bin"}
-        cmd = [sys.executable, __file__, "--run", str(tmp / "cases.npz"), str(tmp / "before.npz")]
-        subprocess.run(cmd, check=True, env=env)
+        run_base(args.base, __file__, tmp / "cases.npz", tmp / "before.npz", tmp)
         before = np.load(tmp / "before.npz")
         run_cases(tmp / "cases.npz", tmp / "after.npz")
         after = np.load(tmp / "after.npz")
