@@ -4,6 +4,7 @@ and a dark object moves outside the tank, in a corner of its bounding square (a 
 a reflection), that must be ignored.
 Tracked with ``count=6`` and the scale only."""
 
+import json
 import math
 
 import cv2
@@ -103,3 +104,28 @@ def test_nothing_outside_a_round_tank_is_tracked(tank):
     # the object moving outside the tank never became an animal
     dist = np.hypot(tracked[..., 0] - CENTRE[0], tracked[..., 1] - CENTRE[1])
     assert np.nanmax(dist) < RADIUS
+
+
+def test_a_mask_image_keeps_the_tracker_inside_it(tank, tmp_path, cli):
+    """--mask: a white disc drawn by hand over the tank (2 px inside its wall); the arena
+    is the disc's bounding box, the object in the corner is ignored, and no file is
+    written for a mask that does not fit the video."""
+    path, pos = tank
+    mask = np.zeros(SIZE, dtype=np.uint8)
+    cv2.circle(mask, (round(CENTRE[0]), round(CENTRE[1])), round(RADIUS) - 2, 255, -1)
+    mask_png = tmp_path / "mask.png"
+    cv2.imwrite(str(mask_png), mask)
+    out = tmp_path / "t.npz"
+    args = ("track", path, "--count", 6, "--scale", 100, "--mask", mask_png, "--json")
+    code, text, err = cli(*args, "-o", out)
+    assert code == 0, err
+    summary = json.loads(text)
+    assert summary["calibration"]["origin_px"] == [91.5, 36.5]  # the disc's box, X - 0.5
+    assert summary["frames_all_detected"] == 120
+    wrong = tmp_path / "small.png"
+    cv2.imwrite(str(wrong), mask[:100, :100])
+    code, text, err = cli(*args[:-1], "--mask", wrong, "-o", tmp_path / "no.npz")
+    assert code == 2 and err.strip().startswith("error:") and "100 x 100" in err
+    assert not (tmp_path / "no.npz").exists()
+    code, text, err = cli(*args[:-1], "--mask", out, "-o", tmp_path / "no.npz")  # not an image
+    assert code == 2 and err.count("\n") == 1 and "not an image" in err

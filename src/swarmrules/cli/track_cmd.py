@@ -43,6 +43,12 @@ def add_track_options(p: argparse.ArgumentParser) -> None:
         metavar=("X", "Y", "W", "H"),
         help="the arena's rectangle in pixels (default: found in the video)",
     )
+    g.add_argument(
+        "--mask",
+        metavar="IMAGE",
+        help="an image the size of a frame, white where the arena is: everything else is"
+        " ignored, and the arena is the white region's bounding box (unless --roi)",
+    )
     g.add_argument("--count", type=positive_int, help="number of agents (default: estimated)")
     g.add_argument(
         "--area",
@@ -88,6 +94,7 @@ def track_options(args: argparse.Namespace, *, tick: float | None = None) -> Tra
         fps = 1.0 / dt
     return TrackOptions(
         roi=tuple(args.roi) if args.roi else None,
+        mask=getattr(args, "mask", None),
         arena=tuple(args.arena) if getattr(args, "arena", None) else None,
         scale=getattr(args, "scale", None),
         count=args.count,

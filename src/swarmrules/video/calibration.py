@@ -208,9 +208,11 @@ def calibrate(
     """
     warnings: list[str] = []
     circle = None
-    if roi is None and arena is None and scale is None:
-        if sidecar is not None:
+    if arena is None and scale is None:
+        if sidecar is not None and roi is None:
             return sidecar, warnings
+        if sidecar is not None:  # the region given, the calibration file's scale
+            return calibrate(shape, background, roi=roi, scale=sidecar.scale)
         raise InputError(
             "cannot convert pixels to metres: give the arena's size (--arena W H, metres)"
             " or the scale (--scale, pixels per metre); videos rendered by swarmrules carry"

@@ -53,6 +53,7 @@ from swarmrules.video.videoio import (
     iter_gray_frames,
     luma_works,
     open_capture,
+    read_mask,
     read_samples,
     read_sidecar,
 )
@@ -69,7 +70,9 @@ class TrackOptions:
     """Options of the tracker; None means "find it from the video".
 
     roi: (x, y, width, height) pixels, the arena's rectangle (detection stays inside it);
-    arena: (width, height) metres; scale: pixels per metre; count: number of agents;
+    mask: path of an image the size of a frame, white where the arena is (the rest is
+    ignored; without roi the arena is the white region's bounding box); arena: (width,
+    height) metres; scale: pixels per metre; count: number of agents;
     area: (min, max) blob area in pixels (blobs outside are ignored); agent_area: area of
     one agent in pixels (for splitting); polarity: "auto", "dark" (dark agents on a light
     floor) or "light"; threshold: grey levels an agent pixel differs from the floor by
@@ -81,6 +84,7 @@ class TrackOptions:
     """
 
     roi: tuple[float, float, float, float] | None = None
+    mask: str | None = None
     arena: tuple[float, float] | None = None
     scale: float | None = None
     count: int | None = None
@@ -519,12 +523,14 @@ def track_video(
     luma = luma_works(path)
     samples, frames, fps, warnings, cache = _first_pass(path, opts, luma)
     full_bg = bgm.median_background(samples)
+    mask = None if opts.mask is None else read_mask(opts.mask, full_bg.shape)
+    roi = opts.roi if opts.roi is not None or mask is None else _bounding_box(mask)
     cal, cal_warnings = calibrate(
-        full_bg.shape, full_bg, roi=opts.roi, arena=opts.arena, scale=opts.scale, sidecar=sidecar
+        full_bg.shape, full_bg, roi=roi, arena=opts.arena, scale=opts.scale, sidecar=sidecar
     )
     warnings += cal_warnings
     rows, cols = roi_slices(cal.rect, full_bg.shape)
-    region = arena_region(cal, rows, cols)
+    region = arena_region(cal, rows, cols, mask)
     samples = samples[:, rows, cols]
     if region is not None:  # nothing outside a round tank is looked at
         samples = np.where(region > 0, samples, full_bg[rows, cols])
@@ -574,14 +580,28 @@ def track_video(
     return _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings, extra)
 
 
-def arena_region(cal: Calibration, rows: slice, cols: slice) -> np.ndarray | None:
-    """(h, w) uint8 0/255 mask of the ROI's pixels inside a round tank (None: not round);
-    a pixel is inside when its centre is."""
-    if cal.circle is None:
+def arena_region(
+    cal: Calibration, rows: slice, cols: slice, mask: np.ndarray | None = None
+) -> np.ndarray | None:
+    """(h, w) uint8 0/255 mask of the ROI's pixels inside a round tank (a pixel is inside
+    when its centre is) and inside the (H, W) bool ``mask`` given; None when neither."""
+    if cal.circle is None and mask is None:
         return None
-    u, v, r = cal.circle
-    vv, uu = np.ogrid[rows.start : rows.stop, cols.start : cols.stop]
-    return np.where((uu - u) ** 2 + (vv - v) ** 2 <= r * r, 255, 0).astype(np.uint8)
+    inside = np.ones((rows.stop - rows.start, cols.stop - cols.start), dtype=bool)
+    if cal.circle is not None:
+        u, v, r = cal.circle
+        vv, uu = np.ogrid[rows.start : rows.stop, cols.start : cols.stop]
+        inside &= (uu - u) ** 2 + (vv - v) ** 2 <= r * r
+    if mask is not None:
+        inside &= mask[rows, cols]
+    return np.where(inside, 255, 0).astype(np.uint8)
+
+
+def _bounding_box(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """(x, y, w, h) whole pixels (``--roi``'s convention) of a bool mask's True pixels."""
+    ys, xs = np.nonzero(mask)
+    x0, y0 = int(xs.min()), int(ys.min())
+    return (x0, y0, int(xs.max()) - x0 + 1, int(ys.max()) - y0 + 1)
 
 
 def _reorder(values: np.ndarray, order: np.ndarray) -> np.ndarray:

@@ -30,6 +30,7 @@ __all__ = [
     "check_video_file",
     "open_capture",
     "luma_works",
+    "read_mask",
     "read_samples",
     "iter_gray_frames",
     "open_writer",
@@ -165,6 +166,25 @@ def read_samples(
     if n == 0:
         raise InputError(f"cannot read {path}: no frame could be decoded (corrupt file?)")
     return np.stack(kept), n, fps, announced, cache
+
+
+def read_mask(path: str | os.PathLike[str], shape: tuple[int, int]) -> np.ndarray:
+    """(h, w) bool: the white (> 127) pixels of a mask image that must be a frame's size."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"cannot read the mask {path}: no such file")
+    img = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+    if img is None:
+        raise InputError(f"cannot read the mask {path}: not an image OpenCV can decode")
+    if img.shape != tuple(shape):
+        raise InputError(
+            f"the mask {path} is {img.shape[1]} x {img.shape[0]} px, the video's frames"
+            f" {shape[1]} x {shape[0]}"
+        )
+    inside = img > 127
+    if not inside.any():
+        raise InputError(f"the mask {path} has no white pixel: no arena to track in")
+    return inside
 
 
 def _reader(path, rows, cols, out: queue.Queue, stop: threading.Event, luma: bool):
