@@ -1,7 +1,10 @@
 """Video files: checking, sequential reading, writing, and the calibration sidecar.
 
-Frames are read strictly in order with ``cv2.VideoCapture.read`` until it fails; the
-container's frame count is never trusted (it is often wrong or missing). All the other
+Frames are read in order with ``cv2.VideoCapture.read`` until it fails; the container's
+frame count is never trusted (it is often wrong or missing). A video whose frames are
+all kept (``read_samples`` with a cache) is decoded in two halves at once, the second by
+a capture that seeks to the announced middle, joined only where the frames on both
+sides of the join are checked to be the same, bit for bit; else it is read in order. All the other
 modules of this package work on arrays; this one is the only one that touches files.
 """
 
@@ -44,6 +47,7 @@ __all__ = [
 # Codecs every OpenCV wheel can write and ordinary players read.
 FOURCC_BY_SUFFIX = {".mp4": "mp4v", ".m4v": "mp4v", ".mov": "mp4v", ".avi": "MJPG", ".mkv": "mp4v"}
 SIDECAR_FORMAT = "swarmrules-video-calibration"
+SPLIT_MIN_FRAMES = 64  # shorter videos are decoded in one piece
 _BACKEND = cv2.CAP_FFMPEG if cv2.videoio_registry.hasBackend(cv2.CAP_FFMPEG) else cv2.CAP_ANY
 _KIND_TEXT = {
     "image": "an image, not a video",
@@ -139,6 +143,13 @@ def read_samples(
     """
     cap, fps = open_capture(path, luma)
     announced = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
+    if limit is None and cache_bytes > 0 and announced >= SPLIT_MIN_FRAMES:
+        halves = _decode_in_halves(cap, path, luma, announced, cache_bytes)
+        if halves is not None:
+            kept = [halves[i] for i in sample_indices(len(halves), max_samples)]
+            return np.stack(kept), len(halves), fps, announced, halves
+        cap.release()
+        cap, fps = open_capture(path, luma)
     kept: list[np.ndarray] = []
     cache: list[np.ndarray] | None = [] if cache_bytes > 0 else None
     stride, n, held = 1, 0, 0
@@ -185,6 +196,79 @@ def read_mask(path: str | os.PathLike[str], shape: tuple[int, int]) -> np.ndarra
     if not inside.any():
         raise InputError(f"the mask {path} has no white pixel: no arena to track in")
     return inside
+
+
+def sample_indices(frames: int, max_samples: int) -> list[int]:
+    """The indices of the frames ``read_samples`` keeps from a video of ``frames`` frames
+    (every ``stride``-th, the stride doubling whenever more than max_samples are held)."""
+    kept, stride = [], 1
+    for n in range(frames):
+        if n % stride == 0:
+            kept.append(n)
+            if len(kept) > max_samples:
+                kept, stride = kept[::2], stride * 2
+    return kept
+
+
+def _decode_in_halves(cap, path: Path, luma: bool, announced: int, cache_bytes: float):
+    """Every frame of the video, the second half decoded by a second capture in a thread
+    (decoding, most of the first pass, then uses both cores), or None when that cannot
+    be trusted; ``cap`` is released.
+
+    The second capture seeks to the middle frame m (by the announced count, which may
+    be wrong) and decodes to the end; the first decodes from the start. The halves are
+    joined only where the first capture's frames m, m + 1 and m + 2 are bit for bit the
+    second's first three frames and are not all alike (a still scene would join at any
+    offset): the joined frames are then exactly those of a sequential read."""
+    middle = announced // 2
+    second: list[np.ndarray] = []
+    failed = threading.Event()
+
+    def read_second() -> None:
+        other = None
+        try:
+            other, _ = open_capture(path, luma)
+            if not other.set(cv2.CAP_PROP_POS_FRAMES, middle):
+                failed.set()
+                return
+            held = 0
+            while True:
+                ok, frame = other.read()
+                if not ok or frame is None:
+                    return
+                second.append(_gray(frame).copy())
+                held += second[-1].nbytes
+                if held > cache_bytes:
+                    failed.set()
+                    return
+        except Exception:  # noqa: BLE001 - any trouble: the sequential read decides
+            failed.set()
+        finally:
+            if other is not None:
+                other.release()
+
+    thread = threading.Thread(target=read_second, daemon=True)
+    thread.start()
+    first: list[np.ndarray] = []
+    try:
+        while len(first) < middle + 3:
+            ok, frame = cap.read()
+            if not ok or frame is None:
+                break
+            first.append(_gray(frame).copy())
+    finally:
+        cap.release()
+        thread.join()
+    if failed.is_set() or len(first) < middle + 3 or len(second) < 3:
+        return None
+    join = [np.array_equal(first[middle + i], second[i]) for i in range(3)]
+    alike = all(np.array_equal(first[middle], first[middle + i]) for i in (1, 2))
+    if not all(join) or alike:
+        return None
+    frames = first[:middle] + second
+    if sum(f.nbytes for f in frames) > cache_bytes:
+        return None
+    return frames
 
 
 def _reader(path, rows, cols, out: queue.Queue, stop: threading.Event, luma: bool):
