@@ -7,12 +7,16 @@ blob of two or three agents several starts are tried: where the tracker expects 
 agents (``priors``), and for two agents the blob's centre moved both ways along its major
 and along its minor axis. The split kept is the one whose clusters are most like one
 agent in shape (the eigenvalues of their pixel covariance against a single agent's, on a
-log scale); the tracker's guess wins ties within 10%. Larger piles use the priors alone.
+log scale); the tracker's guess wins ties within 10%. For two agents the blob cut through
+its centroid across each principal axis is scored too: Lloyd's iteration slides off the
+side-by-side split of two touching elongated bodies (a saddle of k-means) to the
+head-from-tail cut, from any start. Larger piles use the priors alone.
 Missing starts are seeded by farthest-point sampling, deterministically.
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from scipy.cluster.vq import vq
 
@@ -38,7 +42,53 @@ def farthest_seeds(points: np.ndarray, seeds: np.ndarray, k: int) -> np.ndarray:
     return np.stack(centres)
 
 
+@numba.njit(cache=True)
+def _lloyd_kernel(points, centres, iterations):
+    """Lloyd's iteration in compiled code, the arithmetic of ``_lloyd_loop`` step for step
+    (scipy's ``vq``: squared distances summed over u then v, the first centre winning a
+    tie; ``np.bincount``'s sums in point order). Returns (centres, labels, iterations
+    done, whether it stopped before an iteration that leaves a cluster empty)."""
+    m, k = points.shape[0], centres.shape[0]
+    label = np.zeros(m, dtype=np.intp)
+    for it in range(iterations):
+        count = np.zeros(k, dtype=np.int64)
+        sums = np.zeros((k, 2))
+        for i in range(m):
+            best, low = 0, np.inf
+            for j in range(k):
+                du = centres[j, 0] - points[i, 0]
+                dv = centres[j, 1] - points[i, 1]
+                d = du * du
+                d += dv * dv
+                if d < low:
+                    best, low = j, d
+            label[i] = best
+            count[best] += 1
+            sums[best, 0] += points[i, 0]
+            sums[best, 1] += points[i, 1]
+        if (count == 0).any():
+            return centres, label, it, True
+        shift = 0.0
+        for j in range(k):
+            for c in range(2):
+                new = sums[j, c] / count[j]
+                shift = max(shift, abs(new - centres[j, c]))
+                centres[j, c] = new
+        if shift < 0.01:
+            return centres, label, it + 1, False
+    return centres, label, iterations, False
+
+
 def _lloyd(points: np.ndarray, centres: np.ndarray, iterations: int):
+    """Lloyd's iteration from (k, 2) centres; returns (centres, (m,) labels). Compiled
+    (``_lloyd_kernel``) until a cluster is left empty, then ``_lloyd_loop``."""
+    out, label, done, empty = _lloyd_kernel(points, np.array(centres, dtype=np.float64), iterations)
+    if not empty:
+        return out, label
+    return _lloyd_loop(points, out, iterations - done)
+
+
+def _lloyd_loop(points: np.ndarray, centres: np.ndarray, iterations: int):
     """Lloyd's iteration from (k, 2) centres; returns (centres, (m,) labels)."""
     k = centres.shape[0]
     label = np.zeros(points.shape[0], dtype=np.intp)
@@ -133,7 +183,28 @@ def split_blob(
         score = _mismatch(points, label, k, shape)
         if score < best_score:
             best, best_score = centres, score
+    if k == 2:
+        for label in _axis_cuts(points):
+            score = _mismatch(points, label, k, shape)
+            if score < min(best_score, GOOD_SPLIT * k):  # only a cut into two whole bodies
+                best, best_score = _means(points, label, k), score
     return best
+
+
+def _axis_cuts(points: np.ndarray) -> list[np.ndarray]:
+    """Two-agent partitions that Lloyd's iteration cannot hold: the blob cut through its
+    centroid across each principal axis. Two elongated bodies side by side make one blob
+    about as long as one and twice as wide; the cut along its length separates them, but
+    it is a saddle of k-means, whose iteration slides off it to the head-from-tail cut
+    (lower variance) whatever its start."""
+    centre = points.mean(axis=0)
+    _, vec = np.linalg.eigh(np.cov(points.T))
+    return [((points - centre) @ vec[:, i] > 0).astype(np.intp) for i in (0, 1)]
+
+
+def _means(points: np.ndarray, label: np.ndarray, k: int) -> np.ndarray:
+    n = np.maximum(np.bincount(label, minlength=k), 1)
+    return np.stack([np.bincount(label, points[:, c], k) for c in range(2)], axis=1) / n[:, None]
 
 
 def _pad(points: np.ndarray, k: int) -> np.ndarray:

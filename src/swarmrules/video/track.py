@@ -33,7 +33,7 @@ from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory, resample
 from swarmrules.observation.formats import BOUNDARIES, WORLD_NUMBERS
 from swarmrules.video import background as bgm
-from swarmrules.video.appearance import FEATURES, describe
+from swarmrules.video.appearance import FEATURES, describe, turn_round
 from swarmrules.video.calibration import Calibration, calibrate, roi_slices
 from swarmrules.video.detect import (
     COMPACT,
@@ -53,6 +53,7 @@ from swarmrules.video.videoio import (
     iter_gray_frames,
     luma_works,
     open_capture,
+    read_mask,
     read_samples,
     read_sidecar,
 )
@@ -69,7 +70,9 @@ class TrackOptions:
     """Options of the tracker; None means "find it from the video".
 
     roi: (x, y, width, height) pixels, the arena's rectangle (detection stays inside it);
-    arena: (width, height) metres; scale: pixels per metre; count: number of agents;
+    mask: path of an image the size of a frame, white where the arena is (the rest is
+    ignored; without roi the arena is the white region's bounding box); arena: (width,
+    height) metres; scale: pixels per metre; count: number of agents;
     area: (min, max) blob area in pixels (blobs outside are ignored); agent_area: area of
     one agent in pixels (for splitting); polarity: "auto", "dark" (dark agents on a light
     floor) or "light"; threshold: grey levels an agent pixel differs from the floor by
@@ -81,6 +84,7 @@ class TrackOptions:
     """
 
     roi: tuple[float, float, float, float] | None = None
+    mask: str | None = None
     arena: tuple[float, float] | None = None
     scale: float | None = None
     count: int | None = None
@@ -306,9 +310,8 @@ def _learn_counted(samples, background, surface, sigma, opts, path) -> Detection
 
     def learn(bg: np.ndarray) -> Segmentation:
         # the frame's drift, in the relative units of agent_difference
-        drift = _signed(bgm.frame_offsets(few, bg), polarity)[:, None, None]
-        scale = bgm.reference_level(bg) / np.maximum(bg.astype(np.float32), 1.0)
-        diff = bgm.agent_difference(few, bg, polarity) - drift * scale
+        drift = _signed(bgm.frame_offsets(few, bg), polarity)
+        diff = bgm.Differences(few, bg, polarity, drift)
         return learn_segmentation(diff, opts.count, floor, 2.0 * top)
 
     seg, static, bg = learn(background), 0, background
@@ -457,13 +460,17 @@ def frame_positions(
 def _overlapping(centres: np.ndarray, area: float, model: DetectionModel) -> np.ndarray:
     """(k,) which of a blob's k split centres belong to agents lying over one another:
     the blob is short of k agents' area by a quarter of one, and the centre is nearer
-    another than ``OVERLAP`` agent diameters (touching agents side by side are not)."""
+    another than ``OVERLAP`` agent sizes (touching agents side by side are not). The
+    size is the larger of the disc diameter of one agent's area and its body length:
+    two fish crossing in an X overlap little, and their split centres stay half a body
+    apart, which the diameter of a fish's area (a third of its length) never saw."""
     k = centres.shape[0]
     if area >= (k - 0.25) * model.agent_area:
         return np.zeros(k, dtype=bool)
     gap = np.linalg.norm(centres[:, None] - centres[None], axis=2)
     np.fill_diagonal(gap, np.inf)
-    return gap.min(axis=1) < OVERLAP * 2.0 * math.sqrt(model.agent_area / math.pi)
+    size = max(2.0 * math.sqrt(model.agent_area / math.pi), model.body_length)
+    return gap.min(axis=1) < OVERLAP * size
 
 
 def _first_pass(path: Path, opts: TrackOptions, luma: bool):
@@ -516,12 +523,18 @@ def track_video(
     luma = luma_works(path)
     samples, frames, fps, warnings, cache = _first_pass(path, opts, luma)
     full_bg = bgm.median_background(samples)
+    mask = None if opts.mask is None else read_mask(opts.mask, full_bg.shape)
+    roi = opts.roi if opts.roi is not None or mask is None else _bounding_box(mask)
     cal, cal_warnings = calibrate(
-        full_bg.shape, full_bg, roi=opts.roi, arena=opts.arena, scale=opts.scale, sidecar=sidecar
+        full_bg.shape, full_bg, roi=roi, arena=opts.arena, scale=opts.scale, sidecar=sidecar
     )
     warnings += cal_warnings
     rows, cols = roi_slices(cal.rect, full_bg.shape)
-    model = learn_model(samples[:, rows, cols], full_bg[rows, cols], opts, path)
+    region = arena_region(cal, rows, cols, mask)
+    samples = samples[:, rows, cols]
+    if region is not None:  # nothing outside a round tank is looked at
+        samples = np.where(region > 0, samples, full_bg[rows, cols])
+    model = learn_model(samples, full_bg[rows, cols], opts, path)
     del samples
     learnt = time.perf_counter()
 
@@ -532,6 +545,8 @@ def track_video(
         if opts.max_frames is not None and f >= opts.max_frames:
             break
         mask = bgm.agent_mask(frame, model.trigger, model.polarity, model.offset(frame))
+        if region is not None:
+            cv2.bitwise_and(mask, region, dst=mask)
         det, groups, lone = frame_positions(mask, model, linker.predict())
         tracked.append(linker.update(det, groups))
         if looks is not None:
@@ -544,6 +559,10 @@ def track_video(
     ids = None
     if looks is not None:
         lone, jumped, feats, axis = looks.arrays(len(tracked))
+        # the head settled by motion along each linker track, so that every crop is seen
+        # head first (the heavier end was the tail in 7% of test_B's crops)
+        ahead = headings(axis, pixels, 0.02 * model.gate)
+        feats = turn_round(feats, np.cos(ahead - axis) < 0)
         ids = assign_identities(pixels, lone, jumped, feats, 1.5 * model.gate)
     if ids is not None and ids.used:
         pixels, crossings = ids.positions, (0, 0)
@@ -559,6 +578,30 @@ def track_video(
     timing = (elapsed, learnt - start)
     extra = (ids, heading)
     return _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings, extra)
+
+
+def arena_region(
+    cal: Calibration, rows: slice, cols: slice, mask: np.ndarray | None = None
+) -> np.ndarray | None:
+    """(h, w) uint8 0/255 mask of the ROI's pixels inside a round tank (a pixel is inside
+    when its centre is) and inside the (H, W) bool ``mask`` given; None when neither."""
+    if cal.circle is None and mask is None:
+        return None
+    inside = np.ones((rows.stop - rows.start, cols.stop - cols.start), dtype=bool)
+    if cal.circle is not None:
+        u, v, r = cal.circle
+        vv, uu = np.ogrid[rows.start : rows.stop, cols.start : cols.stop]
+        inside &= (uu - u) ** 2 + (vv - v) ** 2 <= r * r
+    if mask is not None:
+        inside &= mask[rows, cols]
+    return np.where(inside, 255, 0).astype(np.uint8)
+
+
+def _bounding_box(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """(x, y, w, h) whole pixels (``--roi``'s convention) of a bool mask's True pixels."""
+    ys, xs = np.nonzero(mask)
+    x0, y0 = int(xs.min()), int(ys.min())
+    return (x0, y0, int(xs.max()) - x0 + 1, int(ys.max()) - y0 + 1)
 
 
 def _reorder(values: np.ndarray, order: np.ndarray) -> np.ndarray:
