@@ -1,0 +1,120 @@
+"""The extended grammar's simulator: the paper's trees move bit for bit as in the paper
+kernel; the new leaves on hand-made scenes."""
+
+import math
+
+import numpy as np
+import pytest
+
+from swarmrules.config import SimConfig
+from swarmrules.simulation import draw_headings, random_initial_positions, simulate
+from swarmrules.simulation.extended import simulate_nodes
+from swarmrules.trees import encode_batch, random_trees
+from swarmrules.trees.extended import from_paper, parse_node
+
+CFG = SimConfig()
+
+
+def run(trees, initial, heading0, ticks=1, config=CFG, seed=0):
+    initial = np.asarray(initial, float)
+    heads = draw_headings(seed, ticks, len(initial))
+    return simulate_nodes(
+        [parse_node(t) for t in trees],
+        np.repeat(initial[None], len(trees), 0),
+        np.repeat(np.asarray(heading0, float)[None], len(trees), 0),
+        np.repeat(heads[None], len(trees), 0),
+        config,
+    )
+
+
+@pytest.mark.parametrize(
+    "config",
+    [
+        SimConfig(),
+        SimConfig(perception_range=2.0, sensing=0.8),
+        SimConfig(boundary="periodic", arena=(10.0, 10.0)),
+    ],
+    ids=["walls", "perception", "periodic"],
+)
+def test_paper_trees_move_bit_for_bit_as_in_the_paper_kernel(config):
+    count = 24
+    trees = random_trees(7, count, 1, cancelling_rule=False)
+    trees += random_trees(8, count, 3, cancelling_rule=False)
+    trees += random_trees(9, count, 6, cancelling_rule=False)
+    agents = [1, 2, 5, 20]
+    for size in agents:
+        init = np.stack([random_initial_positions(i, size, config) for i in range(len(trees))])
+        heads = np.stack([draw_headings(50 + i, 40, size) for i in range(len(trees))])
+        paper = simulate(encode_batch(trees), init, heads, config)
+        ours = simulate_nodes(
+            [from_paper(t) for t in trees], init, np.zeros((len(trees), size)), heads, config
+        )
+        assert np.array_equal(paper, ours)
+
+
+def test_batch_equals_loop_and_runs_are_deterministic():
+    texts = [
+        "fallback(sequence(near_wall[1], avoid_walls[1]), sequence(alignment[2], random))",
+        "sequence(misaligned[45,2], alignment[4], keep_heading, limit_turn[45])",
+        "fallback(neighbours_at_least[3,2], cohesion[4]), separation_within[1], random",
+    ]
+    init = random_initial_positions(1, 15, CFG)
+    h0 = np.random.default_rng(2).random(15) * 2 * np.pi
+    batch = run(texts, init, h0, ticks=30)
+    again = run(texts, init, h0, ticks=30)
+    assert np.array_equal(batch, again)
+    for k, text in enumerate(texts):
+        assert np.array_equal(batch[k], run([text], init, h0, ticks=30)[0])
+
+
+def test_keep_heading_stop_and_a_bounded_turn():
+    init = [[2.0, 2.0]]
+    out = run(["keep_heading", "stop", "sequence(north_east, limit_turn[45])"], init, [0.0], 2)
+    assert out[0, 1, 0] == pytest.approx([3.0, 2.0]) and out[0, 2, 0] == pytest.approx([4.0, 2.0])
+    assert np.array_equal(out[1, 2, 0], [2.0, 2.0])
+    # north-east from a heading of 0 is 45 degrees away: allowed at once
+    assert out[2, 1, 0] == pytest.approx([2 + math.sqrt(0.5), 2 + math.sqrt(0.5)])
+    turned = run(["sequence(north_west, limit_turn[45])"], init, [0.0], 2)
+    # north-west is 135 degrees away: the first tick turns 45 degrees, the second 90 in all
+    assert turned[0, 1, 0] == pytest.approx([2 + math.sqrt(0.5), 2 + math.sqrt(0.5)])
+    assert turned[0, 2, 0] == pytest.approx([2 + math.sqrt(0.5), 3 + math.sqrt(0.5)])
+
+
+def test_alignment_takes_the_mean_heading_of_the_agents_within_range():
+    init = [[2.0, 2.0], [3.0, 2.0], [7.0, 7.0]]
+    # agent 0 heads north, agent 1 east, agent 2 (far) west
+    out = run(["alignment[2]"], init, [math.pi / 2, 0.0, math.pi], 1)
+    s = math.sqrt(0.5)
+    assert out[0, 1, 0] == pytest.approx([2 + s, 2 + s])
+    assert out[0, 1, 1] == pytest.approx([3 + s, 2 + s])
+    assert out[0, 1, 2] == pytest.approx([6.0, 7.0])  # alone: its own heading
+
+
+def test_conditions_choose_the_branch_per_agent():
+    # agent 0 near the west wall, agent 1 in the middle and alone
+    init = [[0.5, 4.0], [4.0, 4.0]]
+    tree = "fallback(sequence(near_wall[1], avoid_walls[1]), sequence(alone[2], north_east))"
+    out = run([tree], init, [0.0, 0.0], 1)
+    assert out[0, 1, 0] == pytest.approx([1.5, 4.0])
+    s = math.sqrt(0.5)
+    assert out[0, 1, 1] == pytest.approx([4 + s, 4 + s])
+    # at least two neighbours within 2: only the middle agent of three in a row
+    init3 = [[2.0, 4.0], [3.0, 4.0], [4.5, 4.0]]
+    out3 = run(["sequence(neighbours_at_least[2,2], south_east)"], init3, [0, 0, 0], 1)
+    assert np.array_equal(out3[0, 1, 0], init3[0]) and np.array_equal(out3[0, 1, 2], init3[2])
+    assert out3[0, 1, 1] == pytest.approx([3 + s, 4 - s])
+
+
+def test_misaligned_and_cohesion():
+    init = [[2.0, 2.0], [3.0, 2.0]]
+    # headings 90 degrees apart: misaligned[45] holds, misaligned[90] does not
+    trees = [f"fallback(sequence(misaligned[{a},2], stop), keep_heading)" for a in (45, 90)]
+    out = run(trees, init, [0.0, math.pi / 2], 1)
+    assert np.array_equal(out[0, 1], init)
+    assert not np.array_equal(out[1, 1], init)
+    coh = run(["cohesion[2]"], [[2.0, 2.0], [4.0, 2.0], [7.0, 7.0]], [0, 0, 0], 1)
+    # both move towards each other along x; agent 1 moves first (front first), so agent 0
+    # stops on touching it: 1 m apart - 2 x 1 m of travel leaves it at contact, 0.5 m
+    assert coh[0, 1, 1] == pytest.approx([3.0, 2.0])
+    assert coh[0, 1, 0] == pytest.approx([2.5, 2.0])
+    assert np.array_equal(coh[0, 1, 2], [7.0, 7.0])  # nobody within 2: stays
