@@ -8,7 +8,7 @@ import pytest
 
 from swarmrules.config import SimConfig
 from swarmrules.simulation import draw_headings, random_initial_positions, simulate
-from swarmrules.simulation.extended import simulate_nodes
+from swarmrules.simulation.extended import simulate_nodes, unit_headings
 from swarmrules.trees import encode_batch, random_trees
 from swarmrules.trees.extended import from_paper, parse_node
 
@@ -21,7 +21,7 @@ def run(trees, initial, heading0, ticks=1, config=CFG, seed=0):
     return simulate_nodes(
         [parse_node(t) for t in trees],
         np.repeat(initial[None], len(trees), 0),
-        np.repeat(np.asarray(heading0, float)[None], len(trees), 0),
+        np.repeat(unit_headings(heading0)[None], len(trees), 0),
         np.repeat(heads[None], len(trees), 0),
         config,
     )
@@ -47,7 +47,7 @@ def test_paper_trees_move_bit_for_bit_as_in_the_paper_kernel(config):
         heads = np.stack([draw_headings(50 + i, 40, size) for i in range(len(trees))])
         paper = simulate(encode_batch(trees), init, heads, config)
         ours = simulate_nodes(
-            [from_paper(t) for t in trees], init, np.zeros((len(trees), size)), heads, config
+            [from_paper(t) for t in trees], init, np.zeros((len(trees), size, 2)), heads, config
         )
         assert np.array_equal(paper, ours)
 

@@ -66,6 +66,8 @@ def test_bad_text_is_refused(text, error):
         ("sequence(A, near_wall[1])", "sequence(aggregation)"),
         # a test repeated in a Sequence has passed already
         ("sequence(alone[1], alone[1], A)", "sequence(alone[1], aggregation)"),
+        # ... and the runs on either side of it merge into one sorted run
+        ("sequence(alone[1], NE, alone[1], A)", "sequence(alone[1], aggregation, north_east)"),
         # an unconditional stop: nothing else moves the agent
         ("sequence(A, stop, NE)", "sequence(stop)"),
         ("sequence(alone[1], stop, NE)", "sequence(alone[1], north_east, stop)"),

@@ -25,7 +25,13 @@ from swarmrules.simulation import kernels as pk
 from swarmrules.simulation.simulate import _kernel_params, _wrap_headings, wrap_positions
 from swarmrules.trees.extended import EXT_ACTIONS, Node, encode_nodes
 
-__all__ = ["simulate_nodes", "simulate_ext_batch", "N_EXT_ACTIONS"]
+__all__ = [
+    "simulate_nodes",
+    "simulate_ext_batch",
+    "step_headings",
+    "unit_headings",
+    "N_EXT_ACTIONS",
+]
 
 N_EXT_ACTIONS = len(EXT_ACTIONS)
 _SEQ, _FB, _ACT, _COND = 0, 1, 2, 3
@@ -264,15 +270,15 @@ def _uses(nodes, size, code):
 @_jit
 def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, period=None):
     """One swarm of the extended grammar: out (ticks + 1, N, 2), frame 0 ``initial``;
-    heading0 (N,) the agents' initial headings (radians); headings (ticks, N) the random
-    action's angles; params as ``kernels.simulate_one``."""
+    heading0 (N, 2) the agents' initial headings as unit vectors; headings (ticks, N) the
+    random action's angles; params as ``kernels.simulate_one``."""
     speed, tick, radius, width, height, d_sense, perception, passes, tolerance = params
     n = initial.shape[0]
     m = pk.lane_width(n)
     xs = np.zeros(m)
     ys = np.zeros(m)
-    hx = np.cos(heading0)
-    hy = np.sin(heading0)
+    hx = heading0[:, 0].copy()
+    hy = heading0[:, 1].copy()
     seen = np.zeros((3, m))
     sep = np.zeros((2, m))
     near = np.zeros((3, m))
@@ -383,6 +389,28 @@ def simulate_ext_batch_periodic(nodes, sizes, initial, heading0, headings, param
         )
 
 
+def unit_headings(angles: np.ndarray) -> np.ndarray:
+    """Headings (..., N) in radians as unit vectors (..., N, 2)."""
+    angles = np.asarray(angles, dtype=float)
+    return np.stack([np.cos(angles), np.sin(angles)], axis=-1)
+
+
+def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None):
+    """The headings (N, 2) the simulator sets after a tick from ``prev`` to ``cur``
+    (N, 2), with the same arithmetic, and which agents moved far enough to set one
+    (``step`` is speed x tick); the others' rows are 0."""
+    d = cur - prev
+    if period is not None:
+        size = np.asarray(period, dtype=float)
+        half = 0.5 * size
+        d = np.where(d > half, d - size, np.where(d < -half, d + size, d))
+    length = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+    moved = length > _MOVED * step
+    out = np.zeros_like(d)
+    out[moved] = d[moved] / length[moved, None]
+    return out, moved
+
+
 def encode_node_batch(trees: list[Node]) -> tuple[np.ndarray, np.ndarray]:
     """The trees, as given, as (batch, nodes, 5) rows and their sizes."""
     rows = [encode_nodes(t) for t in trees]
@@ -403,13 +431,13 @@ def simulate_nodes(
     """Simulate a batch of extended-grammar trees as given (the search simulates their
     canonical forms, which move alike up to the rounding of cancelled pairs).
 
-    initial (batch, N, 2); heading0 (batch, N) initial headings; headings (batch, ticks, N)
-    the random action's angles. Returns positions (batch, ticks + 1, N, 2)."""
+    initial (batch, N, 2); heading0 (batch, N, 2) initial headings as unit vectors (see
+    ``unit_headings``); headings (batch, ticks, N) the random action's angles. Returns positions (batch, ticks + 1, N, 2)."""
     initial = np.ascontiguousarray(wrap_positions(np.asarray(initial, float), config))
     heading0 = np.ascontiguousarray(heading0, dtype=np.float64)
     headings = np.ascontiguousarray(_wrap_headings(np.asarray(headings, float)))
     batch, agents = initial.shape[0], initial.shape[1]
-    if len(trees) != batch or heading0.shape != (batch, agents) or headings.shape[0] != batch:
+    if len(trees) != batch or heading0.shape != (batch, agents, 2) or headings.shape[0] != batch:
         raise InputError("need one tree, start, initial headings and heading stream per row")
     nodes, sizes = encode_node_batch(trees)
     out = np.empty((batch, headings.shape[1] + 1, agents, 2))

@@ -339,10 +339,10 @@ def _sequence_children(kids: list[Node]) -> list[Node]:
         if always_succeeds(c):
             run.append(c)
             continue
+        if c.kind == COND and c in out:
+            continue  # it succeeded already when it was first ticked; the run goes on
         out.extend(_segment(run))
         run = []
-        if c.kind == COND and c in out:
-            continue  # it succeeded already when it was first ticked
         out.append(c)
     out.extend(_segment(run))
     return out

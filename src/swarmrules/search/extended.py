@@ -1,0 +1,329 @@
+"""Extraction over the extended grammar (issue 12; docs/model.md, "Searching the extended
+grammar"): genetic programming seeded with every short paper tree, scored like the paper
+path (energy score, normaliser fixed by the first batch), cached by canonical form, and a
+parsimonious answer: the smallest tree whose score lies within the seed noise of the best.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from swarmrules.config import SearchConfig, SimConfig, config_dict
+from swarmrules.errors import InputError
+from swarmrules.fitness import Normaliser
+from swarmrules.metrics.motion import check_channels, measure
+from swarmrules.observation import Trajectory
+from swarmrules.search.evaluator import Evaluator
+from swarmrules.search.extract import _streams, candidate_config, prepare_observation
+from swarmrules.search.gp import GeneticProgram, GPConfig
+from swarmrules.search.memory import check_extraction
+from swarmrules.simulation import draw_headings, random_initial_positions
+from swarmrules.simulation.extended import simulate_nodes, step_headings, unit_headings
+from swarmrules.trees import ACTIONS
+from swarmrules.trees.extended import Node, canonical, from_paper, parse_node
+from swarmrules.trees.tree import Tree
+
+__all__ = [
+    "ExtEvaluator",
+    "ExtendedResult",
+    "extract_extended",
+    "extended_start",
+    "paper_seeds",
+    "parsimonious",
+]
+
+NOISE_SETS = 4  # fresh seed sets that measure the best tree's seed noise
+NOISE_WIDTH = 2.0  # "within seed noise": at most this many standard deviations worse
+
+
+class ExtEvaluator(Evaluator):
+    """The paper's evaluator (energy score, first-batch normaliser, cache) for extended
+    trees: each tree is simulated in its canonical form, the cache keyed by its text.
+    heading0: (I, agents) initial headings, one row per start."""
+
+    def __init__(self, observed, initial, heading0, headings, config, channels, **kw):
+        super().__init__(observed, initial, headings, config, **kw)
+        self.heading0 = heading0
+        self.channels = channels
+        self.trees: dict[str, Node] = {}
+
+    def replicates(self, tree: Node) -> int:
+        stochastic = tree.stochastic or len(self.initial) > 1
+        return len(self.headings) if stochastic else 1
+
+    def simulate_metrics(self, trees: Sequence[Node]) -> list[np.ndarray]:
+        counts = [self.replicates(t) for t in trees]
+        rows = [t for t, c in zip(trees, counts, strict=True) for _ in range(c)]
+        reps = np.concatenate([np.arange(c) for c in counts])
+        out = []
+        for s in range(0, len(rows), self.max_runs):
+            r = reps[s : s + self.max_runs]
+            starts = r % len(self.initial)
+            pos = simulate_nodes(
+                rows[s : s + self.max_runs],
+                self.initial[starts],
+                self.heading0[starts],
+                self.headings[r],
+                self.config,
+            )
+            out.append(
+                measure(
+                    pos,
+                    self.channels,
+                    sensing_distance=self.metric_sensing,
+                    period=self.config.period,
+                )
+            )
+        self.runs += len(rows)
+        return np.split(np.concatenate(out), np.cumsum(counts)[:-1])
+
+    def __call__(self, trees: Sequence[Node]) -> np.ndarray:
+        forms = [canonical(t) for t in trees]
+        for f in forms:
+            self.trees.setdefault(f.canonical, f)
+        return super().__call__(forms)
+
+    def ranking(self, top: int | None = None) -> list[tuple[Node, float]]:
+        items = sorted(self.cache.items(), key=lambda kv: (kv[1], kv[0]))
+        return [(self.trees[k], f) for k, f in items[:top]]
+
+
+@dataclass
+class ExtendedResult:
+    tree: Node  # the parsimonious answer
+    fitness: float
+    best: Node  # the best-scoring tree
+    best_fitness: float
+    noise: float  # standard deviation of the best tree's score over fresh seed sets
+    by_size: list[dict]  # the best score at each complexity: fit against complexity
+    ranking: list[tuple[Node, float]]
+    evaluations: int
+    runs: int
+    seconds: float
+    history: list[dict]
+    channels: tuple[str, ...]
+    search: SearchConfig
+    gp: GPConfig
+    sim: SimConfig
+    normaliser: Normaliser | None = None
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def paper_tree(self) -> Tree | None:
+        from swarmrules.trees.extended import paper_tree
+
+        return paper_tree(self.tree)
+
+    def to_dict(self, top: int = 10) -> dict:
+        return {
+            "grammar": "extended",
+            "tree": self.tree.text,
+            "fitness": self.fitness,
+            "size": self.tree.size,
+            "best_tree": self.best.text,
+            "best_fitness": self.best_fitness,
+            "seed_noise": self.noise,
+            "fit_by_size": self.by_size,
+            "ranking": [{"tree": t.text, "fitness": f} for t, f in self.ranking[:top]],
+            "evaluations": self.evaluations,
+            "runs": self.runs,
+            "seconds": self.seconds,
+            "channels": list(self.channels),
+            "actions": list(self.gp.actions),
+            "conditions": list(self.gp.conditions),
+            "search": config_dict(self.search),
+            "sim": config_dict(self.sim),
+            "history": self.history,
+            "normaliser": self.normaliser.to_dict() if self.normaliser else None,
+            "warnings": self.warnings,
+        }
+
+
+def paper_seeds(actions: Sequence[str], leaves: int) -> list[Node]:
+    """Every Sequence of 1..leaves of the library's paper actions (multisets), so that a
+    swarm that follows the paper's grammar has its tree evaluated."""
+    codes = [ACTIONS.index(a) for a in actions if a in ACTIONS]
+    out = []
+    for k in range(1, leaves + 1):
+        for combo in itertools.combinations_with_replacement(codes, k):
+            out.append(from_paper(Tree(combo)))
+    return out
+
+
+def extended_start(obs: Trajectory, rng: np.random.Generator, runs: int, sim: SimConfig):
+    """The observed start of the extended grammar: frame 1, each agent's heading the
+    direction of its step from frame 0, computed as the simulator sets it (an agent's
+    heading is the direction of its last move, docs/model.md); where it did not move
+    enough, the tracker's heading at frame 1 when there is one, else a uniform draw per
+    replicate. Returns (initial (I, N, 2), heading0 (I, N, 2)), I = 1 when nothing was
+    drawn."""
+    pos = obs.positions
+    heading, known = step_headings(pos[0], pos[1], sim.speed * sim.tick, sim.period)
+    if obs.headings is not None:
+        measured = obs.headings[1]
+        use = ~known & np.isfinite(measured)
+        heading[use] = unit_headings(measured[use])
+        known = known | use
+    first = np.ascontiguousarray(pos[1], dtype=np.float64)[None]
+    if known.all():
+        return first, heading[None]
+    rows = np.repeat(heading[None], runs, 0)
+    for row, r in zip(rows, rng.spawn(runs), strict=True):
+        row[~known] = unit_headings(r.random(int((~known).sum())) * 2 * math.pi)
+    return np.repeat(first, runs, 0), rows
+
+
+def _observation_start(obs, search, sim, rng, runs):
+    """(observed trajectory as compared, initial, heading0)."""
+    if search.protocol == "paper":
+        initial = np.stack([random_initial_positions(r, sim.agents, sim) for r in rng.spawn(runs)])
+        heading0 = unit_headings([r.random(sim.agents) * 2 * math.pi for r in rng.spawn(runs)])
+        return obs.positions, initial, heading0
+    if obs.frames < 3:
+        raise InputError(
+            "the extended grammar needs at least 3 frames (headings from the first step)"
+        )
+    initial, heading0 = extended_start(obs, rng, runs, sim)
+    if search.start_noise > 0:
+        noise = search.start_noise
+        initial = np.stack(
+            [initial[0] + r.normal(0, noise, initial[0].shape) for r in rng.spawn(runs)]
+        )
+        heading0 = np.repeat(heading0[:1], runs, 0) if len(heading0) == 1 else heading0
+    return obs.positions[1:], initial, heading0
+
+
+def build_ext_evaluator(obs, search, sim, rngs, channels, seed_offset: int = 0) -> ExtEvaluator:
+    _, init_rng, head_rngs = rngs
+    observed_pos, initial, heading0 = _observation_start(obs, search, sim, init_rng, len(head_rngs))
+    ticks = observed_pos.shape[0] - 1
+    headings = np.stack([draw_headings(r, ticks, sim.agents) for r in head_rngs])
+    observed = measure(
+        observed_pos, channels, sensing_distance=sim.sensing_distance, period=sim.period
+    )
+    max_runs = check_extraction(observed_pos.shape[0], obs.agents, search.replicates, 200)
+    return ExtEvaluator(
+        observed, initial, heading0, headings, sim, channels, score=search.score, max_runs=max_runs
+    )
+
+
+def complexity(tree: Node) -> int:
+    """Nodes plus parameters: a paper action (no parameter) is simpler than a new one."""
+    return sum(1 + len(n.params) for n in tree.nodes())
+
+
+def parsimonious(ranking: list[tuple[Node, float]], tolerance: float) -> tuple[Node, float]:
+    """The simplest tree (lowest ``complexity``; then the better score) scoring within
+    ``tolerance`` of the best."""
+    best = ranking[0][1]
+    fits = [(complexity(t), f, t.text, t) for t, f in ranking if f <= best + tolerance]
+    _, f, _, tree = min(fits)
+    return tree, f
+
+
+def _by_size(ranking: list[tuple[Node, float]]) -> list[dict]:
+    best: dict[int, tuple[float, str]] = {}
+    for t, f in ranking:
+        c = complexity(t)
+        if c not in best or f < best[c][0]:
+            best[c] = (f, t.text)
+    return [{"complexity": c, "fitness": f, "tree": txt} for c, (f, txt) in sorted(best.items())]
+
+
+def seed_noise(obs, search, sim, channels, tree: Node, norm: Normaliser) -> float:
+    """Standard deviation of ``tree``'s score over ``NOISE_SETS`` fresh seed sets (new
+    heading streams, draws of unknown headings and start noise), with the search's
+    normaliser; 0 for a tree whose runs nothing random changes."""
+    scores = []
+    for k in range(NOISE_SETS):
+        rngs = _streams(search.seed + 1 + k, search.replicates)
+        ev = build_ext_evaluator(obs, search, sim, rngs, channels)
+        if ev.replicates(tree) == 1 and len(ev.heading0) == 1 and k == 0:
+            return 0.0
+        ev.norm = norm
+        scores.append(float(ev([tree])[0]))
+    return float(np.std(scores, ddof=1))
+
+
+def extract_extended(
+    obs: Trajectory,
+    search: SearchConfig,
+    sim: SimConfig | None = None,
+    gp: GPConfig | None = None,
+    channels=None,
+    *,
+    paper_leaves: int = 3,
+    progress=None,
+) -> ExtendedResult:
+    """Search the extended grammar for the tree that reproduces ``obs``."""
+    start = time.perf_counter()
+    sim = sim or SimConfig()
+    gp = gp or GPConfig()
+    channels = check_channels(channels)
+    obs, warnings = prepare_observation(obs, sim)
+    sim = candidate_config(obs, sim)
+    rngs = _streams(search.seed, search.replicates)
+    evaluator = build_ext_evaluator(obs, search, sim, rngs, channels)
+    seeds = paper_seeds(gp.actions, paper_leaves)
+    program = GeneticProgram(gp, rngs[0])
+    first = seeds + program.ask()
+    scores = evaluator(first)  # the first batch fixes the normaliser
+    order = np.argsort(scores, kind="stable")[: gp.population]
+    program.population = [first[i] for i in order]
+    program.seen |= {canonical(t).text for t in seeds}
+    program.tell(scores[order])
+    while not program.done:
+        program.tell(evaluator(program.ask()))
+        if progress:
+            progress(program.generation, gp.generations, program.history[-1]["best"])
+    ranking = evaluator.ranking()
+    best, best_f = ranking[0]
+    noise = seed_noise(obs, search, sim, channels, best, evaluator.norm)
+    tree, fit = parsimonious(ranking, NOISE_WIDTH * noise)
+    return ExtendedResult(
+        tree=tree,
+        fitness=fit,
+        best=best,
+        best_fitness=best_f,
+        noise=noise,
+        by_size=_by_size(ranking),
+        ranking=ranking,
+        evaluations=evaluator.evaluations,
+        runs=evaluator.runs,
+        seconds=time.perf_counter() - start,
+        history=program.history,
+        channels=channels,
+        search=search,
+        gp=gp,
+        sim=sim,
+        normaliser=evaluator.norm,
+        warnings=warnings,
+    )
+
+
+def parse_library(actions: str | None, conditions: str | None) -> tuple[tuple, tuple]:
+    """``--actions`` / ``--conditions``: comma lists, ``all``, ``paper`` (actions) or
+    ``none`` (conditions)."""
+    from swarmrules.trees.extended import CONDITIONS, EXT_ACTIONS
+
+    def names(text, every, extra):
+        if text is None or text.strip().lower() == "all":
+            return every
+        word = text.strip().lower()
+        if word in extra:
+            return extra[word]
+        out = []
+        for w in (x.strip().lower().replace("-", "_") for x in text.split(",") if x.strip()):
+            node = parse_node(w) if w not in every else None
+            out.append(w if node is None else node.children[0].name)
+        return tuple(dict.fromkeys(out))
+
+    acts = names(actions, EXT_ACTIONS, {"paper": ACTIONS})
+    conds = names(conditions, CONDITIONS, {"none": ()})
+    return acts, conds
