@@ -432,7 +432,8 @@ def simulate_nodes(
     canonical forms, which move alike up to the rounding of cancelled pairs).
 
     initial (batch, N, 2); heading0 (batch, N, 2) initial headings as unit vectors (see
-    ``unit_headings``); headings (batch, ticks, N) the random action's angles. Returns positions (batch, ticks + 1, N, 2)."""
+    ``unit_headings``); headings (batch, ticks, N) the random action's angles. Returns
+    positions (batch, ticks + 1, N, 2)."""
     initial = np.ascontiguousarray(wrap_positions(np.asarray(initial, float), config))
     heading0 = np.ascontiguousarray(heading0, dtype=np.float64)
     headings = np.ascontiguousarray(_wrap_headings(np.asarray(headings, float)))
