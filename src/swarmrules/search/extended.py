@@ -21,7 +21,7 @@ from swarmrules.metrics.motion import check_channels, measure
 from swarmrules.observation import Trajectory
 from swarmrules.search.evaluator import Evaluator
 from swarmrules.search.extract import _streams, candidate_config, prepare_observation
-from swarmrules.search.gp import GeneticProgram, GPConfig
+from swarmrules.search.gp import GeneticProgram, GPConfig, local_search
 from swarmrules.search.memory import check_extraction
 from swarmrules.simulation import draw_headings, random_initial_positions
 from swarmrules.simulation.extended import simulate_nodes, step_headings, unit_headings
@@ -39,47 +39,51 @@ __all__ = [
 ]
 
 NOISE_SETS = 4  # fresh seed sets that measure the best tree's seed noise
-NOISE_WIDTH = 2.0  # "within seed noise": at most this many standard deviations worse
+NOISE_WIDTH = 2.0
+WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)  # "within seed noise": at most this many standard deviations worse
 
 
 class ExtEvaluator(Evaluator):
     """The paper's evaluator (energy score, first-batch normaliser, cache) for extended
     trees: each tree is simulated in its canonical form, the cache keyed by its text.
-    heading0: (I, agents) initial headings, one row per start."""
+
+    A run is S windows of W ticks (multiple shooting, docs/model.md): initial (I, S, N, 2)
+    and heading0 (I, S, N, 2) the windows' starts (I = 1, or one per replicate), headings
+    (k, S, W, N); a run's metrics are its windows' series end to end, (S (W + 1), C)."""
 
     def __init__(self, observed, initial, heading0, headings, config, channels, **kw):
-        super().__init__(observed, initial, headings, config, **kw)
+        super().__init__(observed, initial, headings[:, 0], config, **kw)
         self.heading0 = heading0
+        self.window_headings = headings
         self.channels = channels
         self.trees: dict[str, Node] = {}
 
     def replicates(self, tree: Node) -> int:
         stochastic = tree.stochastic or len(self.initial) > 1
-        return len(self.headings) if stochastic else 1
+        return len(self.window_headings) if stochastic else 1
 
     def simulate_metrics(self, trees: Sequence[Node]) -> list[np.ndarray]:
         counts = [self.replicates(t) for t in trees]
+        windows = self.initial.shape[1]
+        chunk = max(1, self.max_runs // windows)
         rows = [t for t, c in zip(trees, counts, strict=True) for _ in range(c)]
         reps = np.concatenate([np.arange(c) for c in counts])
         out = []
-        for s in range(0, len(rows), self.max_runs):
-            r = reps[s : s + self.max_runs]
+        for s in range(0, len(rows), chunk):
+            r = reps[s : s + chunk]
             starts = r % len(self.initial)
+            batch = [t for t in rows[s : s + chunk] for _ in range(windows)]
             pos = simulate_nodes(
-                rows[s : s + self.max_runs],
-                self.initial[starts],
-                self.heading0[starts],
-                self.headings[r],
+                batch,
+                self.initial[starts].reshape(-1, *self.initial.shape[2:]),
+                self.heading0[starts].reshape(-1, *self.heading0.shape[2:]),
+                self.window_headings[r].reshape(-1, *self.window_headings.shape[2:]),
                 self.config,
             )
-            out.append(
-                measure(
-                    pos,
-                    self.channels,
-                    sensing_distance=self.metric_sensing,
-                    period=self.config.period,
-                )
+            m = measure(
+                pos, self.channels, sensing_distance=self.metric_sensing, period=self.config.period
             )
+            out.append(m.reshape(len(r), -1, m.shape[-1]))
         self.runs += len(rows)
         return np.split(np.concatenate(out), np.cumsum(counts)[:-1])
 
@@ -156,21 +160,28 @@ def paper_seeds(actions: Sequence[str], leaves: int) -> list[Node]:
     return out
 
 
-def extended_start(obs: Trajectory, rng: np.random.Generator, runs: int, sim: SimConfig):
-    """The observed start of the extended grammar: frame 1, each agent's heading the
-    direction of its step from frame 0, computed as the simulator sets it (an agent's
-    heading is the direction of its last move, docs/model.md); where it did not move
-    enough, the tracker's heading at frame 1 when there is one, else a uniform draw per
+def extended_start(obs: Trajectory, frame: int, rng: np.random.Generator, runs: int, sim):
+    """The observed state at ``frame`` >= 1: positions, and each agent's heading the
+    direction of its last step (long enough to set one) up to it, computed as the
+    simulator sets it (an agent's heading is the direction of its last move,
+    docs/model.md); where it never moved enough, the tracker's heading at frame 1 when there is one, else a uniform draw per
     replicate. Returns (initial (I, N, 2), heading0 (I, N, 2)), I = 1 when nothing was
     drawn."""
     pos = obs.positions
-    heading, known = step_headings(pos[0], pos[1], sim.speed * sim.tick, sim.period)
+    heading, known = step_headings(pos[frame - 1], pos[frame], sim.speed * sim.tick, sim.period)
+    for f in range(frame - 1, 0, -1):  # an agent that stood still keeps its last move's
+        if known.all():
+            break
+        earlier, moved = step_headings(pos[f - 1], pos[f], sim.speed * sim.tick, sim.period)
+        fill = moved & ~known
+        heading[fill] = earlier[fill]
+        known |= fill
     if obs.headings is not None:
-        measured = obs.headings[1]
+        measured = obs.headings[frame]
         use = ~known & np.isfinite(measured)
         heading[use] = unit_headings(measured[use])
         known = known | use
-    first = np.ascontiguousarray(pos[1], dtype=np.float64)[None]
+    first = np.ascontiguousarray(pos[frame], dtype=np.float64)[None]
     if known.all():
         return first, heading[None]
     rows = np.repeat(heading[None], runs, 0)
@@ -179,35 +190,56 @@ def extended_start(obs: Trajectory, rng: np.random.Generator, runs: int, sim: Si
     return np.repeat(first, runs, 0), rows
 
 
-def _observation_start(obs, search, sim, rng, runs):
-    """(observed trajectory as compared, initial, heading0)."""
+def _windows(frames: int, window: int | None) -> tuple[list[int], int]:
+    """Start frames and length (ticks) of the windows over frames 1 .. frames - 1."""
+    ticks = frames - 2
+    if window is None or window >= ticks:
+        return [1], ticks
+    return list(range(1, frames - window, window)), window
+
+
+def _observation_start(obs, search, sim, rng, runs, window):
+    """(observed series (S, W + 1, N, 2), initial (I, S, N, 2), heading0 (I, S, N, 2))."""
     if search.protocol == "paper":
         initial = np.stack([random_initial_positions(r, sim.agents, sim) for r in rng.spawn(runs)])
         heading0 = unit_headings([r.random(sim.agents) * 2 * math.pi for r in rng.spawn(runs)])
-        return obs.positions, initial, heading0
+        return obs.positions[None], initial[:, None], heading0[:, None]
     if obs.frames < 3:
         raise InputError(
             "the extended grammar needs at least 3 frames (headings from the first step)"
         )
-    initial, heading0 = extended_start(obs, rng, runs, sim)
+    starts, ticks = _windows(obs.frames, window)
+    parts = [extended_start(obs, f, rng, runs, sim) for f in starts]
+    drawn = max(len(p[0]) for p in parts)
+    initial = np.stack([np.repeat(p[0], drawn // len(p[0]), 0) for p in parts], axis=1)
+    heading0 = np.stack([np.repeat(p[1], drawn // len(p[1]), 0) for p in parts], axis=1)
     if search.start_noise > 0:
         noise = search.start_noise
+        base = np.repeat(initial[:1], runs, 0)
         initial = np.stack(
-            [initial[0] + r.normal(0, noise, initial[0].shape) for r in rng.spawn(runs)]
+            [b + r.normal(0, noise, b.shape) for b, r in zip(base, rng.spawn(runs), strict=True)]
         )
-        heading0 = np.repeat(heading0[:1], runs, 0) if len(heading0) == 1 else heading0
-    return obs.positions[1:], initial, heading0
+        heading0 = np.repeat(heading0, runs // len(heading0), 0)
+    observed = np.stack([obs.positions[f : f + ticks + 1] for f in starts])
+    return observed, initial, heading0
 
 
-def build_ext_evaluator(obs, search, sim, rngs, channels, seed_offset: int = 0) -> ExtEvaluator:
+def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEvaluator:
     _, init_rng, head_rngs = rngs
-    observed_pos, initial, heading0 = _observation_start(obs, search, sim, init_rng, len(head_rngs))
-    ticks = observed_pos.shape[0] - 1
-    headings = np.stack([draw_headings(r, ticks, sim.agents) for r in head_rngs])
+    observed_pos, initial, heading0 = _observation_start(
+        obs, search, sim, init_rng, len(head_rngs), window
+    )
+    windows, ticks = observed_pos.shape[0], observed_pos.shape[1] - 1
+    headings = np.stack(
+        [
+            draw_headings(r, windows * ticks, sim.agents).reshape(windows, ticks, -1)
+            for r in head_rngs
+        ]
+    )
     observed = measure(
         observed_pos, channels, sensing_distance=sim.sensing_distance, period=sim.period
-    )
-    max_runs = check_extraction(observed_pos.shape[0], obs.agents, search.replicates, 200)
+    ).reshape(-1, len(channels))
+    max_runs = check_extraction(obs.frames, obs.agents, search.replicates, 300)
     return ExtEvaluator(
         observed, initial, heading0, headings, sim, channels, score=search.score, max_runs=max_runs
     )
@@ -236,14 +268,14 @@ def _by_size(ranking: list[tuple[Node, float]]) -> list[dict]:
     return [{"complexity": c, "fitness": f, "tree": txt} for c, (f, txt) in sorted(best.items())]
 
 
-def seed_noise(obs, search, sim, channels, tree: Node, norm: Normaliser) -> float:
+def seed_noise(obs, search, sim, channels, tree: Node, norm: Normaliser, window=None) -> float:
     """Standard deviation of ``tree``'s score over ``NOISE_SETS`` fresh seed sets (new
     heading streams, draws of unknown headings and start noise), with the search's
     normaliser; 0 for a tree whose runs nothing random changes."""
     scores = []
     for k in range(NOISE_SETS):
         rngs = _streams(search.seed + 1 + k, search.replicates)
-        ev = build_ext_evaluator(obs, search, sim, rngs, channels)
+        ev = build_ext_evaluator(obs, search, sim, rngs, channels, window)
         if ev.replicates(tree) == 1 and len(ev.heading0) == 1 and k == 0:
             return 0.0
         ev.norm = norm
@@ -259,6 +291,8 @@ def extract_extended(
     channels=None,
     *,
     paper_leaves: int = 3,
+    polish: int = 3,
+    window: int | None = WINDOW,
     progress=None,
 ) -> ExtendedResult:
     """Search the extended grammar for the tree that reproduces ``obs``."""
@@ -269,7 +303,7 @@ def extract_extended(
     obs, warnings = prepare_observation(obs, sim)
     sim = candidate_config(obs, sim)
     rngs = _streams(search.seed, search.replicates)
-    evaluator = build_ext_evaluator(obs, search, sim, rngs, channels)
+    evaluator = build_ext_evaluator(obs, search, sim, rngs, channels, window)
     seeds = paper_seeds(gp.actions, paper_leaves)
     program = GeneticProgram(gp, rngs[0])
     first = seeds + program.ask()
@@ -282,9 +316,16 @@ def extract_extended(
         program.tell(evaluator(program.ask()))
         if progress:
             progress(program.generation, gp.generations, program.history[-1]["best"])
+    # polish: steepest descent from the best few trees, and from the best few without
+    # `random` (the energy score credits a noisy tree's spread, so near a deterministic
+    # truth the best-ranked trees are often noisy ones)
+    ranked = evaluator.ranking()
+    plain = [(t, f) for t, f in ranked if not t.stochastic]
+    for tree0, f0 in ranked[:polish] + plain[:polish]:
+        local_search(evaluator, tree0, f0, gp)
     ranking = evaluator.ranking()
     best, best_f = ranking[0]
-    noise = seed_noise(obs, search, sim, channels, best, evaluator.norm)
+    noise = seed_noise(obs, search, sim, channels, best, evaluator.norm, window)
     tree, fit = parsimonious(ranking, NOISE_WIDTH * noise)
     return ExtendedResult(
         tree=tree,

@@ -9,14 +9,18 @@ for are mutated again (novelty, as in the GA).
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
 
 from swarmrules.errors import InputError
 from swarmrules.trees.extended import (
+    _CHOICES,
     ACT,
+    ACTION_PARAMS,
     COND,
+    CONDITION_PARAMS,
     CONDITIONS,
     EXT_ACTIONS,
     FB,
@@ -24,10 +28,20 @@ from swarmrules.trees.extended import (
     Node,
     _random_leaf,
     canonical,
+    leaf,
     random_node,
 )
 
-__all__ = ["GPConfig", "GeneticProgram", "replace_at", "subtree_crossover", "mutate_node"]
+__all__ = [
+    "GPConfig",
+    "GeneticProgram",
+    "leaf_options",
+    "local_search",
+    "mutate_node",
+    "neighbours",
+    "replace_at",
+    "subtree_crossover",
+]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -192,3 +206,52 @@ class GeneticProgram:
         self.population = children
         self.generation += 1
         self.fitness = None
+
+
+def leaf_options(names: tuple[str, ...]) -> list[Node]:
+    """Every leaf of the named actions or conditions, with every parameter value."""
+    out = []
+    for name in names:
+        kinds = CONDITION_PARAMS.get(name) or ACTION_PARAMS.get(name, ())
+        for params in itertools.product(*(_CHOICES[k] for k in kinds)):
+            out.append(leaf(name, *params))
+    return out
+
+
+def neighbours(node: Node, cfg: GPConfig) -> list[Node]:
+    """Trees one edit away, within the limits: a leaf replaced by any leaf of its type, a
+    composite flipped, a child removed, or a leaf appended to a composite."""
+    actions = leaf_options(cfg.actions)
+    conditions = leaf_options(cfg.conditions)
+    out = []
+    for i, target in enumerate(node.nodes()):
+        if target.kind in (ACT, COND):
+            for new in actions if target.kind == ACT else conditions:
+                if new != target:
+                    out.append(replace_at(node, i, new))
+            continue
+        out.append(
+            replace_at(node, i, Node(FB if target.kind == SEQ else SEQ, children=target.children))
+        )
+        for k in range(len(target.children)):
+            if len(target.children) > 1:
+                kids = target.children[:k] + target.children[k + 1 :]
+                out.append(replace_at(node, i, Node(target.kind, children=kids)))
+        for new in actions + conditions:
+            out.append(replace_at(node, i, Node(target.kind, children=target.children + (new,))))
+    return [t for t in out if _fits(t, cfg)]
+
+
+def local_search(evaluate, start: Node, score: float, cfg: GPConfig, sweeps: int = 10):
+    """Steepest descent from ``start`` over ``neighbours`` (evaluated in one batch per
+    sweep); stops when no neighbour is better. Returns (tree, score)."""
+    for _ in range(sweeps):
+        cands = neighbours(start, cfg)
+        if not cands:
+            break
+        scores = evaluate(cands)
+        k = int(np.argmin(scores))
+        if not scores[k] < score:
+            break
+        start, score = cands[k], float(scores[k])
+    return start, score
