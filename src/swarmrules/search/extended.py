@@ -40,7 +40,8 @@ __all__ = [
 
 NOISE_SETS = 4  # fresh seed sets that measure the best tree's seed noise
 NOISE_WIDTH = 2.0
-WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)  # "within seed noise": at most this many standard deviations worse
+# "within seed noise": at most this many standard deviations worse
+WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
 
 
 class ExtEvaluator(Evaluator):
@@ -164,8 +165,8 @@ def extended_start(obs: Trajectory, frame: int, rng: np.random.Generator, runs: 
     """The observed state at ``frame`` >= 1: positions, and each agent's heading the
     direction of its last step (long enough to set one) up to it, computed as the
     simulator sets it (an agent's heading is the direction of its last move,
-    docs/model.md); where it never moved enough, the tracker's heading at frame 1 when there is one, else a uniform draw per
-    replicate. Returns (initial (I, N, 2), heading0 (I, N, 2)), I = 1 when nothing was
+    docs/model.md); where it never moved enough, the tracker's heading there when there
+    is one, else a uniform draw per replicate. Returns (initial (I, N, 2), heading0 (I, N, 2)), I = 1 when nothing was
     drawn."""
     pos = obs.positions
     heading, known = step_headings(pos[frame - 1], pos[frame], sim.speed * sim.tick, sim.period)
