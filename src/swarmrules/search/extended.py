@@ -39,8 +39,7 @@ __all__ = [
 ]
 
 NOISE_SETS = 4  # fresh seed sets that measure the best tree's seed noise
-NOISE_WIDTH = 2.0
-# "within seed noise": at most this many standard deviations worse
+NOISE_WIDTH = 2.0  # "within seed noise": at most this many standard deviations worse
 WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
 
 
@@ -166,8 +165,8 @@ def extended_start(obs: Trajectory, frame: int, rng: np.random.Generator, runs: 
     direction of its last step (long enough to set one) up to it, computed as the
     simulator sets it (an agent's heading is the direction of its last move,
     docs/model.md); where it never moved enough, the tracker's heading there when there
-    is one, else a uniform draw per replicate. Returns (initial (I, N, 2), heading0 (I, N, 2)), I = 1 when nothing was
-    drawn."""
+    is one, else a uniform draw per replicate. Returns (initial (I, N, 2), heading0
+    (I, N, 2)), I = 1 when nothing was drawn."""
     pos = obs.positions
     heading, known = step_headings(pos[frame - 1], pos[frame], sim.speed * sim.tick, sim.period)
     for f in range(frame - 1, 0, -1):  # an agent that stood still keeps its last move's
