@@ -293,9 +293,12 @@ def extract_extended(
     paper_leaves: int = 3,
     polish: int = 3,
     window: int | None = WINDOW,
+    paper_only: bool = False,
     progress=None,
 ) -> ExtendedResult:
-    """Search the extended grammar for the tree that reproduces ``obs``."""
+    """Search the extended grammar for the tree that reproduces ``obs``. ``paper_only``:
+    score only the paper's Sequences of 1..``paper_leaves`` leaves (the nine-action
+    answer under the same score, for comparison)."""
     start = time.perf_counter()
     sim = sim or SimConfig()
     gp = gp or GPConfig()
@@ -306,16 +309,17 @@ def extract_extended(
     evaluator = build_ext_evaluator(obs, search, sim, rngs, channels, window)
     seeds = paper_seeds(gp.actions, paper_leaves)
     program = GeneticProgram(gp, rngs[0])
-    first = seeds + program.ask()
+    first = seeds + ([] if paper_only else program.ask())
     scores = evaluator(first)  # the first batch fixes the normaliser
     order = np.argsort(scores, kind="stable")[: gp.population]
     program.population = [first[i] for i in order]
     program.seen |= {canonical(t).text for t in seeds}
     program.tell(scores[order])
-    while not program.done:
+    while not (program.done or paper_only):
         program.tell(evaluator(program.ask()))
         if progress:
             progress(program.generation, gp.generations, program.history[-1]["best"])
+    polish = 0 if paper_only else polish
     # polish: steepest descent from the best few trees, and from the best few without
     # `random` (the energy score credits a noisy tree's spread, so near a deterministic
     # truth the best-ranked trees are often noisy ones)
