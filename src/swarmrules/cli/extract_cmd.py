@@ -7,6 +7,7 @@ import dataclasses
 import json
 import platform
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -31,10 +32,13 @@ from swarmrules.observation import detect_format, locked_folder, write_trajector
 from swarmrules.observation.formats import WORLD_NUMBERS, npz_shape
 from swarmrules.report import assess, write_report
 from swarmrules.report.html import FIGURES
+from swarmrules.search.extended import extract_extended, parse_library
 from swarmrules.search.extract import first_batch
+from swarmrules.search.gp import GPConfig
 from swarmrules.search.memory import check_extraction
 from swarmrules.world import extract_in_world
-from swarmrules.world.infer import check_fit
+from swarmrules.world.infer import check_fit, infer_world
+from swarmrules.world.model import to_model
 from swarmrules.world.record import world_rows
 
 
@@ -75,6 +79,33 @@ def add_parser(sub) -> None:
         action="store_false",
         help="do not fit the sensing range with the tree (keep one body length)",
     )
+    x = p.add_argument_group("grammar (docs/model.md, The extended grammar)")
+    x.add_argument(
+        "--grammar",
+        choices=("paper", "extended"),
+        default="paper",
+        help="paper: a Sequence of --leaves of the nine actions (default); extended: "
+        "nested Sequence/Fallback with conditions, searched by genetic programming",
+    )
+    x.add_argument(
+        "--actions",
+        default=None,
+        help="extended: comma list of actions, 'paper' or 'all' (default all)",
+    )
+    x.add_argument(
+        "--conditions",
+        default=None,
+        help="extended: comma list of conditions, 'none' or 'all' (default all)",
+    )
+    x.add_argument(
+        "--channels",
+        default=None,
+        help="extended: comma list of metric channels, 'paper' or 'all' (default all 13)",
+    )
+    x.add_argument(
+        "--max-nodes", type=positive_int, default=8, help="extended: tree size limit (nodes)"
+    )
+    x.add_argument("--max-depth", type=positive_int, default=2, help="extended: tree depth limit")
     r = p.add_argument_group("report and confidence")
     r.add_argument("--no-report", action="store_true", help="no report.html or figures in -o")
     r.add_argument(
@@ -164,6 +195,8 @@ def _run(args, search: SearchConfig, video: bool, out: Path | None) -> int:
         _check_npz_memory(args, search)  # seconds, before the file is read
         traj = load_trajectory(args)
     given = given_world(args, traj)
+    if args.grammar == "extended":
+        return _run_extended(args, search, traj, given, out)
     total = 1 if search.method == "exhaustive" else search.generations
     with progress_bar(total, "extract") as bar:
         found = extract_in_world(
@@ -196,6 +229,58 @@ def _run(args, search: SearchConfig, video: bool, out: Path | None) -> int:
         print(json.dumps({k: v for k, v in record.items() if k != "history"}))
     else:
         _print_text(record, out)
+    return 0
+
+
+def _run_extended(args, search: SearchConfig, traj, given, out: Path | None) -> int:
+    """``--grammar extended``: the world inferred as for the paper grammar, then genetic
+    programming over the chosen library (no verdict or report yet)."""
+    actions, conditions = parse_library(args.actions, args.conditions)
+    gp = GPConfig(
+        actions=actions,
+        conditions=conditions,
+        max_size=args.max_nodes,
+        max_depth=args.max_depth,
+        population=max(search.population, 2),
+        generations=search.generations,
+    )
+    start = time.perf_counter()
+    world, ticked, warnings = infer_world(traj, given)
+    obs, sim = to_model(world, ticked)
+    check_memory(obs.frames, obs.agents, search, args)
+    with progress_bar(gp.generations, "extract") as bar:
+        result = extract_extended(
+            obs, search, sim, gp, args.channels, progress=lambda *_: bar.update()
+        )
+    for w in warnings + result.warnings:
+        warn(w)
+    record = result.to_dict(top=args.top) | {
+        "input": str(args.input),
+        "true_tree": traj.tree,
+        "world": world.to_dict(),
+        "robot": world.robot_settings(),
+        "versions": {"swarmrules": __version__, "python": platform.python_version()},
+        "timings": {"total": time.perf_counter() - start},
+    }
+    if out:
+        write_trajectory(_placed(traj, world), out / "observation.npz")
+        write_json(out / "result.json", record)
+    if args.json:
+        print(json.dumps({k: v for k, v in record.items() if k != "history"}))
+        return 0
+    if record["true_tree"]:
+        print(f"true tree:      {record['true_tree']}")
+    print(f"extracted tree: {record['tree']}  (simplest within seed noise)")
+    print(f"best tree:      {record['best_tree']}  score {record['best_fitness']:.4f}")
+    print(
+        f"score {record['fitness']:.4f}   seed noise {record['seed_noise']:.4f}   "
+        f"{record['evaluations']} distinct trees simulated   {record['seconds']:.2f} s"
+    )
+    print("fit against complexity:")
+    for row in record["fit_by_size"]:
+        print(f"  {row['complexity']:3d}  {row['fitness']:9.4f}  {row['tree']}")
+    if out:
+        print(f"results in {out}/")
     return 0
 
 
