@@ -94,3 +94,21 @@ def test_console_script_error_has_no_traceback(tmp_path):
     assert done.returncode == 2
     assert done.stderr.startswith("error: unknown action 'X'")
     assert "Traceback" not in done.stderr
+
+
+def test_extract_extended_grammar(cli, tmp_path):
+    path = tmp_path / "obs.npz"
+    code, _, err = cli("simulate", "A NE", "--agents", 10, "--ticks", 30, "-o", path)
+    assert code == 0, err
+    out_dir = tmp_path / "ext"
+    args = ("extract", path, "--grammar", "extended", "--generations", 2, "--population", 10)
+    code, out, err = cli(*args, "--json", "-o", out_dir)
+    assert code == 0, err
+    record = json.loads(out)
+    assert record["grammar"] == "extended"
+    assert record["tree"] == "sequence(aggregation, north_east)" and record["fitness"] == 0.0
+    assert json.loads((out_dir / "result.json").read_text())["tree"] == record["tree"]
+    code, _, err = cli(*args, "--conditions", "alone,hovering")
+    assert code == 2 and err.startswith("error: unknown node 'hovering'")
+    code, _, err = cli(*args, "--channels", "milling,wobble")
+    assert code == 2 and "unknown: wobble" in err
