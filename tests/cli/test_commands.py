@@ -108,6 +108,8 @@ def test_extract_extended_grammar(cli, tmp_path):
     assert record["grammar"] == "extended"
     assert record["tree"] == "sequence(aggregation, north_east)" and record["fitness"] == 0.0
     assert json.loads((out_dir / "result.json").read_text())["tree"] == record["tree"]
+    assert "<NorthEast" in (out_dir / "controller.xml").read_text()
+    assert "north_east" in (out_dir / "tree.dot").read_text()
     code, _, err = cli(*args, "--conditions", "alone,hovering")
     assert code == 2 and err.startswith("error: unknown node 'hovering'")
     code, _, err = cli(*args, "--channels", "milling,wobble")

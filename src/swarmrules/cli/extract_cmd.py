@@ -28,6 +28,7 @@ from swarmrules.cli.common import (
 from swarmrules.cli.outputs import check_output_dir
 from swarmrules.cli.track_cmd import add_track_options, run_tracker, summary_lines, track_options
 from swarmrules.config import VIDEO_START_NOISE, SearchConfig
+from swarmrules.export.extended import to_btcpp_extended, to_dot_extended
 from swarmrules.observation import detect_format, locked_folder, write_trajectory
 from swarmrules.observation.formats import WORLD_NUMBERS, npz_shape
 from swarmrules.report import assess, write_report
@@ -143,6 +144,7 @@ def search_config(args: argparse.Namespace, *, video: bool = False) -> SearchCon
 
 
 OUTPUT_FILES = ("result.json", "observation.npz", "tracked.npz", "report.html")
+OUTPUT_FILES += ("controller.xml", "tree.dot")  # --grammar extended
 OUTPUT_FILES += tuple(f"{name}.png" for name in FIGURES)
 
 
@@ -265,6 +267,8 @@ def _run_extended(args, search: SearchConfig, traj, given, out: Path | None) -> 
     if out:
         write_trajectory(_placed(traj, world), out / "observation.npz")
         write_json(out / "result.json", record)
+        (out / "controller.xml").write_text(to_btcpp_extended(result.tree))
+        (out / "tree.dot").write_text(to_dot_extended(result.tree))
     if args.json:
         print(json.dumps({k: v for k, v in record.items() if k != "history"}))
         return 0
