@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from swarmrules.errors import InputError
+from swarmrules.config import _check
+from swarmrules.errors import InputError, excerpt
 from swarmrules.trees.extended import (
     _CHOICES,
     ACT,
@@ -62,14 +63,20 @@ class GPConfig:
             raise InputError("the node library needs at least one action")
         for name in self.actions:
             if name not in EXT_ACTIONS:
-                raise InputError(f"unknown action {name!r}; actions: {', '.join(EXT_ACTIONS)}")
+                raise InputError(
+                    f"unknown action {excerpt(name)}; actions: {', '.join(EXT_ACTIONS)}"
+                )
         for name in self.conditions:
             if name not in CONDITIONS:
-                raise InputError(f"unknown condition {name!r}; conditions: {', '.join(CONDITIONS)}")
-        if self.population < 2 or not 0 <= self.elitism < self.population:
-            raise InputError("population must be >= 2 and elitism below it")
-        if self.max_size < 2 or self.max_depth < 1:
-            raise InputError("max_size must be >= 2 and max_depth >= 1")
+                raise InputError(
+                    f"unknown condition {excerpt(name)}; conditions: {', '.join(CONDITIONS)}"
+                )
+        _check("population", self.population, 2, 100_000)
+        _check("generations", self.generations, 1, 100_000)
+        _check("elitism", self.elitism, 0, self.population - 1)
+        _check("tournament", self.tournament, 1, self.population)
+        _check("max_size", self.max_size, 2, 64)
+        _check("max_depth", self.max_depth, 1, 16)
 
 
 def replace_at(node: Node, index: int, new: Node) -> Node:

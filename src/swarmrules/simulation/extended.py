@@ -43,13 +43,16 @@ _MAX_DEPTH = 64
 _jit = numba.njit(cache=True, error_model="numpy")
 
 
+_image = pk._image  # the paper kernel's minimum image (the displacement itself with walls)
+
+
 @_jit
-def _image(d, period, axis):
-    if period is None:
-        return d
-    length = period[axis]
-    half = 0.5 * length
-    return d - length if d > half else (d + length if d < -half else d)
+def _near(xs, ys, i, j, d2, period):
+    """Whether agent j (not i) lies within centre distance sqrt(d2) of agent i, and its
+    offset from it."""
+    dx = _image(xs[j] - xs[i], period, 0)
+    dy = _image(ys[j] - ys[i], period, 1)
+    return j != i and dx * dx + dy * dy <= d2, dx, dy
 
 
 @_jit
@@ -60,11 +63,8 @@ def _within(xs, ys, n, i, d2, period):
     ox = 0.0
     oy = 0.0
     for j in range(n):
-        if j == i:
-            continue
-        dx = _image(xs[j] - xs[i], period, 0)
-        dy = _image(ys[j] - ys[i], period, 1)
-        if dx * dx + dy * dy <= d2:
+        near, dx, dy = _near(xs, ys, i, j, d2, period)
+        if near:
             count += 1
             ox += dx
             oy += dy
@@ -79,11 +79,7 @@ def _heading_sum(xs, ys, hx, hy, n, i, d2, period, itself):
     sy = hy[i] if itself else 0.0
     count = 0
     for j in range(n):
-        if j == i:
-            continue
-        dx = _image(xs[j] - xs[i], period, 0)
-        dy = _image(ys[j] - ys[i], period, 1)
-        if dx * dx + dy * dy <= d2:
+        if _near(xs, ys, i, j, d2, period)[0]:
             sx += hx[j]
             sy += hy[j]
             count += 1
@@ -440,6 +436,8 @@ def simulate_nodes(
     batch, agents = initial.shape[0], initial.shape[1]
     if len(trees) != batch or heading0.shape != (batch, agents, 2) or headings.shape[0] != batch:
         raise InputError("need one tree, start, initial headings and heading stream per row")
+    if any(t.depth >= _MAX_DEPTH for t in trees):
+        raise InputError(f"trees deeper than {_MAX_DEPTH - 1} levels cannot be simulated")
     nodes, sizes = encode_node_batch(trees)
     out = np.empty((batch, headings.shape[1] + 1, agents, 2))
     if batch == 0:
