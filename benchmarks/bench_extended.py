@@ -9,6 +9,10 @@ writes one JSON line per target.
 
     nice -n 5 .venv/bin/python benchmarks/bench_extended.py --targets 50 -o runs/extended.jsonl
 
+``--paper``: 3-leaf paper targets (the paper's cancelling rule) under the extended
+search instead: the issue's "a swarm that follows the paper's grammar still gets the
+paper's tree".
+
 Peer models (``--peer vicsek`` / ``--peer boids``): textbook Vicsek alignment (reflecting
 walls) and Reynolds boids loops written here, independent of the simulator, extracted
 under the paper grammar and the extended grammar; prints each chosen tree and its score.
@@ -32,7 +36,8 @@ from swarmrules.search.extended import extract_extended
 from swarmrules.search.gp import GPConfig
 from swarmrules.simulation import draw_headings, random_initial_positions
 from swarmrules.simulation.extended import simulate_nodes, unit_headings
-from swarmrules.trees.extended import CONDITIONS, EXT_ACTIONS, canonical, random_node
+from swarmrules.trees import random_tree
+from swarmrules.trees.extended import CONDITIONS, EXT_ACTIONS, canonical, from_paper, random_node
 
 
 def planted(seed: int, cfg: SimConfig):
@@ -73,8 +78,19 @@ def node_types(tree) -> set[str]:
     return kinds
 
 
+def paper_planted(seed: int, cfg: SimConfig):
+    """A 3-leaf paper target (cancelling pairs redrawn), simulated by the paper
+    simulator: (target as an extended tree, start, initial headings, random headings)."""
+    rng = np.random.default_rng(np.random.SeedSequence([13, seed]))
+    tree = random_tree(rng, 3)
+    init = random_initial_positions(rng, cfg.agents, cfg)
+    heads = draw_headings(rng, cfg.ticks, cfg.agents)
+    return canonical(from_paper(tree)), init, np.zeros((cfg.agents, 2)), heads
+
+
 def run_targets(args) -> int:
     cfg = SimConfig(agents=args.agents, ticks=args.ticks)
+    make = paper_planted if args.paper else planted
     gp = GPConfig(population=args.population, generations=args.generations)
     found = 0
     holding: Counter = Counter()
@@ -82,7 +98,7 @@ def run_targets(args) -> int:
     seconds = []
     lines = []
     for k in range(args.targets):
-        tree, init, h0, heads = planted(k, cfg)
+        tree, init, h0, heads = make(k, cfg)
         pos = simulate_nodes([tree], init[None], h0[None], heads[None], cfg)[0]
         obs = Trajectory(positions=pos, dt=1.0, arena=cfg.arena)
         t0 = time.perf_counter()
@@ -200,6 +216,9 @@ def main(argv=None) -> int:
     p.add_argument("--generations", type=int, default=25)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--peer", choices=("vicsek", "boids"))
+    p.add_argument(
+        "--paper", action="store_true", help="3-leaf paper targets instead of extended ones"
+    )
     p.add_argument("-o", "--output")
     args = p.parse_args(argv)
     return run_peer(args) if args.peer else run_targets(args)
