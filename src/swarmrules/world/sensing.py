@@ -31,6 +31,7 @@ VALIDATION_REPLICATES = 16  # fresh runs per finalist
 # deterministic tree is scored by the spread of its runs too, as a stochastic one is
 VALIDATION_START_NOISE = 1e-3
 FINALISTS = 3  # best trees of the search validated, besides those below
+RANGES = 3  # a finalist holding `separation` is validated at its best ranges in the search
 # a finalist replaces the search's best tree only when it scores this much better on the
 # fresh streams: among several finalists one can still beat the true tree by chance
 MARGIN = 0.05
@@ -184,9 +185,9 @@ def _validator(result: ExtractionResult, obs: Trajectory, ranged) -> RangedEvalu
 
 def fit_sensing(result: ExtractionResult, obs: Trajectory, ranged: RangedEvaluator) -> SensingFit:
     """After a search through ``ranged``: refine the best trees' ranges, score the
-    finalists on fresh streams and keep the best there. A finalist holding `separation`
-    has its range fitted again on those streams (the grid, then both refinements):
-    their scores are smooth in the range, one run's are not when the swarm is chaotic."""
+    finalists on fresh streams at their ranges and keep the best there; if it holds
+    `separation`, fit its range again on those streams (their scores are smooth in the
+    range, one run's are not when the swarm is chaotic)."""
     ranking = [t for t, _ in ranged.ranking()]
     for t in [t for t in ranking if _SEPARATION in t.leaves][:TREES]:
         ranged.refine(t)
@@ -194,9 +195,9 @@ def fit_sensing(result: ExtractionResult, obs: Trajectory, ranged: RangedEvaluat
     val = _validator(result, obs, ranged)
     fresh = {}
     for t in finalists:
-        if _SEPARATION in t.leaves:  # its range fitted on the fresh streams
-            val.score_at([t], [ranged.base.config.sensing, *ranged.ranges])
-            val.refine(t)
+        if _SEPARATION in t.leaves:  # its RANGES best ranges in the search
+            tried = ranged.tried[t.canonical]
+            val.score_at([t], sorted(tried, key=tried.get)[:RANGES])
             fresh[t.canonical] = val.scores[t.canonical][0]
         else:
             fresh[t.canonical] = float(val([t])[0])
@@ -208,7 +209,9 @@ def fit_sensing(result: ExtractionResult, obs: Trajectory, ranged: RangedEvaluat
     score, sensing = ranged.scores[tree.canonical]
     if _SEPARATION not in tree.leaves:
         return SensingFit(tree, sensing, score, sensing, sensing, validation, 0)
-    best, sensing = val.scores[tree.canonical]  # fitted on the fresh streams above
+    val.score_at([tree], [ranged.base.config.sensing, *ranged.ranges])
+    val.refine(tree)
+    best, sensing = val.scores[tree.canonical]
     tried = val.tried[tree.canonical]
     tied = [s for s, f in tried.items() if f <= best + max(1e-9, _TIE * abs(best))]
     return SensingFit(tree, sensing, score, min(tied), max(tied), validation, len(tried))
