@@ -291,3 +291,48 @@ def test_same_tree_and_world_on_a_torus_in_m_mm_and_px(torus, tmp_path):
     periods = np.array([f.world.arena.value for f in found]) / [[1.0], [1000.0], [150.0]]
     np.testing.assert_allclose(periods, periods[[0]].repeat(3, axis=0), rtol=1e-9)
     np.testing.assert_allclose(periods, 1.2, rtol=1e-3)
+
+
+def drift(frames: int = 61, k: int = 3) -> np.ndarray:
+    """(frames, 6, 2) in mm: six agents drifting one way and never turning, two of them
+    side by side 40 mm apart (centre to centre), the others far apart; sampled at k
+    frames per tick of a 7 mm step, so their heading changes are round-off only."""
+    start = np.array([[100, 100], [100, 140], [400, 100], [137.3, 491.1], [400, 493.7], [252, 440]])
+    t = np.arange(frames)[:, None, None] / k
+    return start[None] + t * np.array([5.3, 4.6])[None, None]
+
+
+def test_a_pure_drift_has_no_observable_tick():
+    pos = drift()
+    assert np.abs(np.diff(pos, 2, axis=0)).max() > 0  # round-off, as a file holds it
+    k, phase, conf, how = tick_frames(pos)
+    assert (k, phase, conf) == (1, 0, "none") and "not observable" in how
+
+
+def test_a_pair_drifting_side_by_side_is_one_contact():
+    """The two agents 40 mm apart at every tick are the closest approach 401 times over
+    but one contact: the radius is an upper bound, of low confidence."""
+    r, conf, how = closest_approach_radius(drift(401, 1))
+    assert r == pytest.approx(20.0) and conf == "low"
+    assert how.startswith("1 contact (1 pair)")
+
+
+def test_contacts_counted_by_episode_by_hand():
+    """One pair touching at every other tick, 12 times in 24 ticks, a third agent far
+    off: 12 episodes of one pair, enough for high confidence; 2 of them are medium."""
+    d = np.where(np.arange(24) % 2 == 0, 0.5, 2.0)
+    pos = np.zeros((24, 3, 2))
+    pos[:, 1, 0] = d
+    pos[:, 2] = [50.0, 50.0]
+    r, conf, how = closest_approach_radius(pos)
+    assert r == pytest.approx(0.25) and conf == "high" and how.startswith("12 contacts (1 pair)")
+    assert closest_approach_radius(pos[:6])[1] == "medium"  # 3 contacts
+    assert closest_approach_radius(pos[:4])[1] == "low"  # 2
+
+
+def test_a_drifting_swarm_reports_what_it_cannot_show(tmp_path):
+    path = csv_file(tmp_path / "drift.csv", drift(), (1000.0, 1000.0))
+    world, _, _ = infer_world(read_trajectory(path, fps=3.0))
+    assert world.tick.confidence == "none" and "not observable" in world.tick.how
+    assert world.radius.confidence == "low" and "upper bound" in world.radius.how
+    assert world.radius.value == pytest.approx(20.0)

@@ -29,6 +29,9 @@ _ACTIVE = 0.1  # a frame "changes heading" when its change is >= this share of t
 _LEAK_MAX = 0.1  # at most this share of active frames may lie between ticks
 _RHO_MAX = 0.25  # and at most this share of the change energy (relative to uniform)
 _SAMPLE_FRAMES = 400  # frames used for closest approaches (evenly spaced)
+# an agent's change of step below this share of a typical step is round-off, not a turn
+# (float32 coordinates up to ~10^3 steps from the origin keep it below 1e-4)
+_ROUND_OFF = 1e-3
 
 
 def step_lengths(positions: np.ndarray, jumps: np.ndarray | None = None) -> np.ndarray:
@@ -41,7 +44,8 @@ def step_lengths(positions: np.ndarray, jumps: np.ndarray | None = None) -> np.n
 
 def _heading_changes(positions: np.ndarray, jumps: np.ndarray | None) -> np.ndarray:
     """(frames,) how much the agents' steps change at each frame, each agent's change
-    capped at one typical step so that a few collisions cannot outweigh many turns."""
+    capped at one typical step so that a few collisions cannot outweigh many turns, and
+    changes of round-off size set to zero (a pure drift changes nowhere)."""
     v = np.diff(positions, axis=0)
     if jumps is not None:
         v = np.where(jumps.any(axis=2, keepdims=True), np.nan, v)
@@ -52,7 +56,8 @@ def _heading_changes(positions: np.ndarray, jumps: np.ndarray | None) -> np.ndar
         return change
     typical = np.quantile(moving, 0.9)
     dv = np.linalg.norm(np.diff(v, axis=0), axis=2) / typical  # at frames 1 .. F-2
-    change[1:-1] = np.nansum(np.minimum(dv, 1.0), axis=1)
+    dv = np.where(dv < _ROUND_OFF, 0.0, np.minimum(dv, 1.0))  # NaN stays NaN
+    change[1:-1] = np.nansum(dv, axis=1)
     return change
 
 
@@ -74,7 +79,7 @@ def tick_frames(
     k_max = min(MAX_TICK_FRAMES, (frames - 1) // MIN_TICKS)
     total = change.sum()
     if not total > 0:
-        return 1, 0, "low", "the agents never turn: no tick can be seen"
+        return 1, 0, "none", "not observable: the agents never turn (one frame assumed)"
     top = np.sort(change)[-max(3, frames // 100) :]  # the strongest 1% (at least 3)
     active = change >= _ACTIVE * top.mean()
     n_active = int(active.sum())
@@ -85,7 +90,7 @@ def tick_frames(
         on = np.zeros(frames, dtype=bool)
         on[p::k] = True
         leak = (active & ~on).sum() / n_active
-        rho = (1.0 - energy[p] / total) / (1.0 - 1.0 / k)
+        rho = max(0.0, 1.0 - energy[p] / total) / (1.0 - 1.0 / k)
         if leak <= _LEAK_MAX and rho <= _RHO_MAX:
             best = (k, p, float(rho))
     k, p, rho = best
@@ -123,10 +128,11 @@ def closest_approach_radius(
 
     Agents are discs that never overlap, so where two touch their centres are one
     diameter apart. The third-closest approach (robust to two bad detections) over up to
-    400 evenly spaced ticks; confidence says how many approaches lie within 3% of it
-    (contacts). Without contacts the value is only an upper bound. On a torus
-    (``period``: (W, H)) the distances are minimum images: two agents touch across the
-    seam as well.
+    400 evenly spaced ticks; confidence says how many contacts lie within 3% of it,
+    counted as episodes (a pair within 3% over consecutive sampled ticks is one contact,
+    so a pair drifting side by side is one piece of evidence, not one per tick). Without
+    several contacts the value is only an upper bound. On a torus (``period``: (W, H))
+    the distances are minimum images: two agents touch across the seam as well.
     """
     frames, agents = positions.shape[:2]
     if agents < 2:
@@ -136,14 +142,26 @@ def closest_approach_radius(
     diff = positions[pick][:, i] - positions[pick][:, j]
     if period is not None:
         diff = _min_image(diff, period)
-    d = np.linalg.norm(diff, axis=2).ravel()
-    d = np.sort(d[d > 0])
+    dist = np.linalg.norm(diff, axis=2)  # (sampled ticks, pairs)
+    d = np.sort(dist[dist > 0])
     if not d.size:
         return math.nan, "none", "agents coincide"
     m = float(d[min(2, d.size - 1)])
-    contacts = int(np.searchsorted(d, 1.03 * m, side="right"))
+    contacts, pairs = _contacts((dist > 0) & (dist <= 1.03 * m))
     conf = "high" if contacts >= 10 else "medium" if contacts >= 3 else "low"
-    return m / 2, conf, f"{contacts} approaches within 3% of the closest"
+    detail = f"{_count(contacts, 'contact')} ({_count(pairs, 'pair')}) within 3% of the closest"
+    return m / 2, conf, detail
+
+
+def _count(n: int, word: str) -> str:
+    return f"{n} {word}" + ("" if n == 1 else "s")
+
+
+def _contacts(close: np.ndarray) -> tuple[int, int]:
+    """(episodes, pairs) of a (ticks, pairs) bool array: an episode is a run of True over
+    consecutive ticks of one pair."""
+    starts = close[0].sum() + (close[1:] & ~close[:-1]).sum()
+    return int(starts), int(close.any(axis=0).sum())
 
 
 def _min_image(d: np.ndarray, period: tuple[float, float]) -> np.ndarray:
