@@ -167,6 +167,9 @@ def _errors(world, w: dict, factor: float, separation: bool) -> dict:
     }
     if separation:  # the only action that senses at a range: elsewhere not identifiable
         err["sensing"] = world.sensing.value / factor / w["sensing"] - 1
+        # centre to centre, what the simulator uses: free of the radius's error
+        centre = world.sensing.value + 2 * world.radius.value
+        err["sensing_distance"] = centre / factor / (w["sensing"] + 2 * w["radius"]) - 1
     return {k: float(v) for k, v in err.items()}
 
 
@@ -217,7 +220,7 @@ def _mean(records: list[dict], key: str) -> float:
 
 def summarise(records: list[dict]) -> dict:
     n = len(records)
-    names = ("tick", "speed", "radius", "sensing", "arena", "boundary")
+    names = ("tick", "speed", "radius", "sensing", "sensing_distance", "arena", "boundary")
     errors = {}
     for name in names:
         e = np.array([abs(r["errors"][name]) for r in records if name in r["errors"]])

@@ -20,7 +20,8 @@ from swarmrules.world.estimate import (
     wall_sides,
     wrap_jumps,
 )
-from swarmrules.world.sensing import RangedEvaluator
+from swarmrules.world.extraction import sensing_confidence
+from swarmrules.world.sensing import RangedEvaluator, tied_span
 
 EXHAUSTIVE = SearchConfig(method="exhaustive", leaves=3)
 
@@ -336,3 +337,17 @@ def test_a_drifting_swarm_reports_what_it_cannot_show(tmp_path):
     assert world.tick.confidence == "none" and "not observable" in world.tick.how
     assert world.radius.confidence == "low" and "upper bound" in world.radius.how
     assert world.radius.value == pytest.approx(20.0)
+
+
+def test_tied_ranges_by_hand():
+    """Scores within 5% of the best tie: the span is 1.0 to 1.5, not the best alone."""
+    assert tied_span({1.0: 1.00, 1.2: 1.04, 1.5: 1.049, 2.0: 1.051, 0.8: 1.2}) == (1.0, 1.5)
+    assert tied_span({1.0: 0.0, 1.1: 1e-10, 1.2: 1e-8}) == (1.0, 1.1)  # a perfect fit
+
+
+def test_sensing_is_no_surer_than_an_inferred_radius():
+    assert sensing_confidence(1.0, 1.2, "exact") == "high"
+    assert sensing_confidence(1.0, 1.2, "high") == "high"
+    assert sensing_confidence(1.0, 1.2, "low") == "low"  # the radius is an upper bound
+    assert sensing_confidence(1.0, 3.0, "high") == "low"  # the span decides
+    assert sensing_confidence(1.0, 1.5, "medium") == "medium"

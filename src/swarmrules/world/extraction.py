@@ -12,7 +12,7 @@ from swarmrules.observation import Trajectory
 from swarmrules.search import ExtractionResult, extract
 from swarmrules.world.infer import infer_world
 from swarmrules.world.model import MODEL_RADIUS, model_scale, to_model
-from swarmrules.world.record import World
+from swarmrules.world.record import CONFIDENCE, World
 from swarmrules.world.sensing import SENSING_GRID, RangedEvaluator, fit_sensing
 
 __all__ = ["WorldExtraction", "extract_in_world"]
@@ -30,9 +30,15 @@ class WorldExtraction:
     infer_seconds: float
 
 
-def _sensing_confidence(low: float, high: float) -> str:
+def sensing_confidence(low: float, high: float, radius: str) -> str:
+    """From the span of the tied ranges, but never above the radius's confidence: the
+    range is fitted centre to centre, so an inferred radius's error moves the range
+    (edge to edge) by twice as much."""
     ratio = high / low
-    return "high" if ratio <= 1.25 else "medium" if ratio <= 2.0 else "low"
+    conf = "high" if ratio <= 1.25 else "medium" if ratio <= 2.0 else "low"
+    if radius == "exact":
+        return conf
+    return max(conf, radius, key=CONFIDENCE.index)
 
 
 def _fitted(result: ExtractionResult, obs: Trajectory, world: World, ranged: RangedEvaluator):
@@ -53,7 +59,9 @@ def _fitted(result: ExtractionResult, obs: Trajectory, world: World, ranged: Ran
         f"fitted with the tree over {fit.tried} ranges; {fit.low / s:.3g} to"
         f" {fit.high / s:.3g} {world.length_unit} score alike"
     )
-    conf = _sensing_confidence(fit.low, fit.high)
+    conf = sensing_confidence(fit.low, fit.high, world.radius.confidence)
+    if conf != sensing_confidence(fit.low, fit.high, "exact"):
+        how += f"; no surer than the radius ({world.radius.confidence})"
     world = world.with_sensing(fit.sensing / s, how, conf, (fit.high - fit.low) / 2 / s)
     return result, world
 

@@ -18,7 +18,14 @@ from swarmrules.search import ExtractionResult, build_evaluator
 from swarmrules.search.evaluator import Evaluator
 from swarmrules.trees import ACTIONS, Tree
 
-__all__ = ["RangedEvaluator", "SensingFit", "fit_sensing", "SENSING_GRID", "ranges_allowed"]
+__all__ = [
+    "RangedEvaluator",
+    "SensingFit",
+    "fit_sensing",
+    "SENSING_GRID",
+    "ranges_allowed",
+    "tied_span",
+]
 
 # ranges tried during the search, edge to edge, in body lengths, besides the searched
 # one (one body length): a ratio of 1.59 between neighbours over the benchmark's 0.2-3
@@ -35,7 +42,9 @@ RANGES = 3  # a finalist holding `separation` is validated at its best ranges in
 # a finalist replaces the search's best tree only when it scores this much better on the
 # fresh streams: among several finalists one can still beat the true tree by chance
 MARGIN = 0.05
-_TIE = 0.02  # scores within 2% of the best (and 1e-9) count as equally good
+# scores within 5% of the best (and 1e-9) count as equally good: neighbouring ranges on
+# the fresh streams differ by 3-5% by chance where the score is flat (bench_world.py)
+_TIE = 0.05
 _SEPARATION = ACTIONS.index("separation")
 _RANDOM = ACTIONS.index("random")
 
@@ -213,5 +222,12 @@ def fit_sensing(result: ExtractionResult, obs: Trajectory, ranged: RangedEvaluat
     val.refine(tree)
     best, sensing = val.scores[tree.canonical]
     tried = val.tried[tree.canonical]
+    low, high = tied_span(tried)
+    return SensingFit(tree, sensing, score, low, high, validation, len(tried))
+
+
+def tied_span(tried: dict[float, float]) -> tuple[float, float]:
+    """(lowest, highest) range whose score ({range: score}) ties with the best."""
+    best = min(tried.values())
     tied = [s for s, f in tried.items() if f <= best + max(1e-9, _TIE * abs(best))]
-    return SensingFit(tree, sensing, score, min(tied), max(tied), validation, len(tried))
+    return min(tied), max(tied)
