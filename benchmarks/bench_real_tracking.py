@@ -13,7 +13,9 @@ global map of identities), the median error, the identity switches and frames/s 
 whole ``track_video`` call, both passes, decoding included; best of ``--repeats``, and
 the first run of the process, which also loads the compiled split kernel).
 
-Measured (issue 11, load average 0.6 on 2 cores): BENCH_FIGURES
+Measured (issue 11, load average 6.5 on the 2 shared cores): all 8 within 29 px in
+99.2% of frames, identity accuracy 98.98%, median error 1.89 px, 28 switches, 117
+frames/s (the first run 94); the code before issue 11's speed-ups, same moment: 76.
 """
 
 from __future__ import annotations
