@@ -129,3 +129,36 @@ def test_a_mask_image_keeps_the_tracker_inside_it(tank, tmp_path, cli):
     assert not (tmp_path / "no.npz").exists()
     code, text, err = cli(*args[:-1], "--mask", out, "-o", tmp_path / "no.npz")  # not an image
     assert code == 2 and err.count("\n") == 1 and "not an image" in err
+
+
+def test_a_round_dish_with_the_animals_around_it_is_not_the_tank(tmp_path):
+    """A faint round dish (8 grey levels) in the middle of a sharp rectangular arena,
+    the animals swimming around it: the circle is found in the background, but what
+    moves lies outside it, so the arena is the rectangle."""
+    rng = np.random.default_rng(2)
+    hgt, wid = SIZE
+    yy, xx = np.mgrid[0:hgt, 0:wid].astype(np.float32)
+    base = np.full(SIZE, 120.0, dtype=np.float32)
+    base[30:530, 40:600] = 190.0
+    base[np.hypot(xx - 320, yy - 280) <= 130] = 182.0
+    assert find_arena_circle(base.astype(np.uint8)) is not None
+    t = np.arange(90)[:, None]
+    a = np.array([0.0, 2.1, 4.2, 1.0, 3.1, 5.2]) + np.where(np.arange(6) < 3, 0.03, -0.02) * t
+    ring = np.where(np.arange(6) < 3, 175.0, 215.0)
+    pos = np.stack([320 + ring * np.cos(a), 280 + ring * np.sin(a)], axis=-1)
+    path = tmp_path / "dish.mp4"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"mp4v"), 25.0, (wid, hgt))
+    for f in range(90):
+        img = base.copy()
+        for (u, v), h in zip(pos[f], a[f] + np.pi / 2, strict=True):
+            centre, axes = (round(u * 16), round(v * 16)), (round(LENGTH * 16), round(WIDTH * 16))
+            cv2.ellipse(img, centre, axes, math.degrees(h), 0, 360, 60.0, -1, cv2.LINE_AA, 4)
+        img = img + rng.normal(0, 1.5, img.shape)
+        writer.write(cv2.cvtColor(np.clip(img + 0.5, 0, 255).astype(np.uint8), cv2.COLOR_GRAY2BGR))
+    writer.release()
+    result = track_video(path, TrackOptions(count=6, scale=100.0))
+    assert result.calibration.circle is None
+    assert np.allclose(result.calibration.rect, (39.5, 29.5, 560.0, 500.0), atol=1.0)
+    assert any("outside it" in w for w in result.warnings)
+    tracked = result.calibration.to_pixels(result.trajectory.positions)
+    assert score_reference(pos, tracked, LENGTH)["all_within"] >= 0.99

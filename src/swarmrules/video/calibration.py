@@ -96,7 +96,7 @@ def roi_slices(rect: tuple[float, float, float, float], shape: tuple[int, int]):
     return slice(r0, r1 + 1), slice(c0, c1 + 1)
 
 
-def _edges(profile: np.ndarray) -> tuple[float, float]:
+def _edges(profile: np.ndarray, faint: bool = True) -> tuple[float, float]:
     """Continuous positions (lo, hi) of the arena's two edges along one axis.
 
     profile: (N,) grey level of each column (or row) inside the arena's extent on the
@@ -120,8 +120,14 @@ def _edges(profile: np.ndarray) -> tuple[float, float]:
             s_hi = 0.0
         else:
             s_lo = 0.0
-    lo = _crossing(p, i_lo) if abs(s_lo) >= EDGE_STEP else _faint_edge(p, 0, half, +1, lo)
-    hi = _crossing(p, i_hi) if abs(s_hi) >= EDGE_STEP else _faint_edge(p, half, n, -1, hi)
+    if abs(s_lo) >= EDGE_STEP:
+        lo = _crossing(p, i_lo)
+    elif faint:  # in the outer quarter only: a faint line inside is not the wall
+        lo = _faint_edge(p, 0, n // 4, +1, lo)
+    if abs(s_hi) >= EDGE_STEP:
+        hi = _crossing(p, i_hi)
+    elif faint:
+        hi = _faint_edge(p, n - n // 4, n, -1, hi)
     return lo, hi
 
 
@@ -170,7 +176,9 @@ def _crossing(p: np.ndarray, i: int) -> float:
     return float(i)
 
 
-def find_arena_rect(background: np.ndarray) -> tuple[float, float, float, float]:
+def find_arena_rect(
+    background: np.ndarray, faint: bool = True
+) -> tuple[float, float, float, float]:
     """(u0, v0, width, height) pixels of the arena in a (h, w) uint8 background image.
 
     The median over the other axis makes the profiles blind to agents, obstacles and
@@ -181,12 +189,12 @@ def find_arena_rect(background: np.ndarray) -> tuple[float, float, float, float]
     img = np.asarray(background, dtype=np.float32)
     h, w = img.shape
     r0, r1 = -0.5, h - 0.5
-    c0, c1 = _edges(np.median(img, axis=0))
+    c0, c1 = _edges(np.median(img, axis=0), faint)
     for _ in range(2):
         cols = slice(max(math.ceil(c0), 0), min(math.floor(c1) + 1, w))
-        r0, r1 = _edges(np.median(img[:, cols], axis=1))
+        r0, r1 = _edges(np.median(img[:, cols], axis=1), faint)
         rows = slice(max(math.ceil(r0), 0), min(math.floor(r1) + 1, h))
-        c0, c1 = _edges(np.median(img[rows, :], axis=0))
+        c0, c1 = _edges(np.median(img[rows, :], axis=0), faint)
     return (c0, r0, c1 - c0, r1 - r0)
 
 
@@ -198,6 +206,7 @@ def calibrate(
     arena: tuple[float, float] | None = None,
     scale: float | None = None,
     sidecar: Calibration | None = None,
+    faint: bool = True,
 ) -> tuple[Calibration, list[str]]:
     """The calibration of a video, and warnings.
 
@@ -228,11 +237,11 @@ def calibrate(
         # --roi X Y W H counts whole pixels: its top-left pixel's edge is at X - 0.5.
         rect, source = (u0 - 0.5, v0 - 0.5, rw, rh), "region of interest"
     else:
-        circle = find_arena_circle(background)
+        circle = find_arena_circle(background) if faint else None
         if circle is not None:  # a round tank: its bounding square
             rect, source = _square(circle), "round arena found in the video"
         else:
-            rect, source = find_arena_rect(background), "arena found in the video"
+            rect, source = find_arena_rect(background, faint), "arena found in the video"
     u0, v0, rw, rh = rect
     if scale is not None:
         s = float(scale)
@@ -260,10 +269,11 @@ def find_arena_circle(background: np.ndarray, seed: int = 0) -> tuple[float, flo
 
     Edge points are the local maxima of the gradient of the background smoothed by a
     2-pixel Gaussian, at least ``CIRCLE_GRADIENT`` grey levels per pixel (a faint 6-level
-    wall passes, the codec's blocks do not). A circle through 3 random points (RANSAC,
-    ``CIRCLE_TRIES`` draws, seeded) is scored by the share of its arc inside the frame
+    wall passes, the codec's blocks do not). Candidate circles from random pairs of
+    them (``_candidates``, seeded) are scored by the share of its arc inside the frame
     that edge points cover (in 5-degree bins, points within 2 px of it whose gradient
-    points along the radius); the best is refitted by least squares on its points. It is
+    points along the radius); the best is refitted by least squares on the points within
+    4, 3, 2 and 2 px of it in turn. It is
     the arena when that share is at least ``CIRCLE_COVER`` and the radius at least a
     fifth of the frame (a rectangle's sides cover a quarter of any circle). A wall drawn
     as a line has two flanks: the inner one is kept, as for a rectangle's rim."""
@@ -276,22 +286,41 @@ def find_arena_circle(background: np.ndarray, seed: int = 0) -> tuple[float, flo
         pts = tuple(a[np.sort(rng.choice(pts[0].size, 6000, replace=False))] for a in pts)
     best, cover = None, 0.0
     rmin, rmax = 0.2 * min(h, w), 0.75 * max(h, w)
-    for _ in range(CIRCLE_TRIES):
-        pick = rng.choice(pts[0].size, 3, replace=False)
-        c = _circle_through(pts[0][pick], pts[1][pick])
-        if c is not None and rmin <= c[2] <= rmax:
-            got = _cover(pts, c, (h, w))
-            if got > cover:
-                best, cover = c, got
-    if best is None or cover < CIRCLE_COVER:
+    for c in _candidates(pts, rng, rmin, rmax):
+        got = _cover(pts, c, (h, w))
+        if got > cover:
+            best, cover = c, got
+    if best is None or cover < 0.5 * CIRCLE_COVER:
         return None
-    for _ in range(2):
-        best = _fit_circle(pts, best)
+    for tol in (4.0, 3.0, 2.0, 2.0):  # a candidate is a few px off: refit, nearer each time
+        best = _fit_circle(pts, best, tol)
     for r in np.arange(best[2] - 10.0, best[2] - 2.5, 0.5):  # a line's inner flank
         if _cover(pts, (best[0], best[1], r), (h, w)) >= CIRCLE_COVER:
             best = _fit_circle(pts, (best[0], best[1], r))
             break
     return tuple(float(v) for v in best) if _cover(pts, best, (h, w)) >= CIRCLE_COVER else None
+
+
+def _candidates(pts, rng: np.random.Generator, rmin: float, rmax: float) -> list:
+    """Up to ``CIRCLE_TRIES`` circles (u, v, r) from random pairs of edge points: the
+    gradient of a point on a circle points along its radius, so the gradient lines of
+    two such points meet at the centre, equally far from both (within 2 px). Far fewer
+    candidates are wasted than with 3 random points (a pair on a small dish among a
+    rectangle's edges is 3 times likelier than a triple), and pairs on one straight
+    edge have parallel gradients and give none."""
+    x, y, ux, uy = pts
+    i, j = rng.integers(0, x.size, (2, 40 * CIRCLE_TRIES))
+    det = ux[i] * uy[j] - uy[i] * ux[j]
+    ok = np.abs(det) > 0.2  # gradients at least 12 degrees apart
+    i, j, det = i[ok], j[ok], det[ok]
+    # p_i + s u_i = p_j + t u_j, solved for s
+    dx, dy = x[j] - x[i], y[j] - y[i]
+    s = (dx * uy[j] - dy * ux[j]) / det
+    cu, cv = x[i] + s * ux[i], y[i] + s * uy[i]
+    ri, rj = np.hypot(x[i] - cu, y[i] - cv), np.hypot(x[j] - cu, y[j] - cv)
+    good = (np.abs(ri - rj) <= 2.0) & (ri >= rmin) & (ri <= rmax)
+    keep = np.flatnonzero(good)[:CIRCLE_TRIES]
+    return [(cu[k], cv[k], 0.5 * (ri[k] + rj[k])) for k in keep]
 
 
 def _edge_points(background: np.ndarray):
@@ -306,24 +335,13 @@ def _edge_points(background: np.ndarray):
     return xs.astype(np.float64), ys.astype(np.float64), gx[ys, xs] / g, gy[ys, xs] / g
 
 
-def _circle_through(xs: np.ndarray, ys: np.ndarray):
-    """(u, v, r) of the circle through 3 points, None when they are in a line."""
-    (ax, bx, cx), (ay, by, cy) = xs, ys
-    d = 2.0 * (ax * (by - cy) + bx * (cy - ay) + cx * (ay - by))
-    if abs(d) < 1e-9:
-        return None
-    a2, b2, c2 = ax * ax + ay * ay, bx * bx + by * by, cx * cx + cy * cy
-    u = (a2 * (by - cy) + b2 * (cy - ay) + c2 * (ay - by)) / d
-    v = (a2 * (cx - bx) + b2 * (ax - cx) + c2 * (bx - ax)) / d
-    return u, v, math.hypot(ax - u, ay - v)
-
-
-def _on_circle(pts, c) -> np.ndarray:
-    """Which edge points lie within 2 px of circle c, their gradient along its radius."""
+def _on_circle(pts, c, tol: float = 2.0) -> np.ndarray:
+    """Which edge points lie within ``tol`` px of circle c, their gradient along its
+    radius."""
     x, y, ux, uy = pts
     dx, dy = x - c[0], y - c[1]
     d = np.hypot(dx, dy)
-    return (np.abs(d - c[2]) <= 2.0) & (np.abs(dx * ux + dy * uy) >= 0.9 * np.maximum(d, 1e-9))
+    return (np.abs(d - c[2]) <= tol) & (np.abs(dx * ux + dy * uy) >= 0.9 * np.maximum(d, 1e-9))
 
 
 def _cover(pts, c, shape: tuple[int, int], bins: int = 72) -> float:
@@ -340,9 +358,10 @@ def _cover(pts, c, shape: tuple[int, int], bins: int = 72) -> float:
     return float((hit & inside).sum() / inside.sum())
 
 
-def _fit_circle(pts, c) -> tuple[float, float, float]:
-    """Least-squares circle (algebraic: u^2 + v^2 = a u + b v + c) through c's points."""
-    on = _on_circle(pts, c)
+def _fit_circle(pts, c, tol: float = 2.0) -> tuple[float, float, float]:
+    """Least-squares circle (algebraic: u^2 + v^2 = a u + b v + c) through the edge
+    points within ``tol`` px of circle c."""
+    on = _on_circle(pts, c, tol)
     x, y = pts[0][on], pts[1][on]
     if x.size < 3:
         return c

@@ -63,6 +63,8 @@ __all__ = ["TrackOptions", "TrackResult", "DetectionModel", "track_video"]
 SAMPLE_BYTES = 64e6  # memory for the sample frames of the first pass
 CACHE_BYTES = 1e9  # videos up to this many bytes of grey frames are decoded only once
 OVERLAP = 0.8  # split centres nearer than this many agent diameters: agents overlap
+MOVING = 25  # grey levels off the background: a pixel where something moved
+OUTSIDE_SHARE = 0.5  # of the moving pixels, outside a faint or round arena at most
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -525,9 +527,7 @@ def track_video(
     full_bg = bgm.median_background(samples)
     mask = None if opts.mask is None else read_mask(opts.mask, full_bg.shape)
     roi = opts.roi if opts.roi is not None or mask is None else _bounding_box(mask)
-    cal, cal_warnings = calibrate(
-        full_bg.shape, full_bg, roi=roi, arena=opts.arena, scale=opts.scale, sidecar=sidecar
-    )
+    cal, cal_warnings = _calibration(samples, full_bg, roi, opts, sidecar)
     warnings += cal_warnings
     rows, cols = roi_slices(cal.rect, full_bg.shape)
     region = arena_region(cal, rows, cols, mask)
@@ -578,6 +578,38 @@ def track_video(
     timing = (elapsed, learnt - start)
     extra = (ids, heading)
     return _result(path, pixels, fps, cal, model, record, opts, warnings, timing, crossings, extra)
+
+
+def _calibration(samples, background, roi, opts: TrackOptions, sidecar):
+    """``calibrate``, with the round tank and faint walls it may find checked against the
+    samples: when more than ``OUTSIDE_SHARE`` of the pixels that move (``MOVING`` grey
+    levels off the background in some sample) lie outside such an arena, it is not the
+    tank (a round dish inside a larger arena, a faint shadow line with the animals
+    beyond it) and only sharp edges are used. Half, not less: a hand or a reflection
+    moving outside a tank of a few small animals moves a third of the pixels."""
+    args = dict(roi=roi, arena=opts.arena, scale=opts.scale, sidecar=sidecar)
+    cal, warnings = calibrate(background.shape, background, **args)
+    if roi is not None or not cal.source.startswith(("arena found", "round arena found")):
+        return cal, warnings
+    sharp, sharp_warnings = calibrate(background.shape, background, faint=False, **args)
+    if sharp.rect == cal.rect and cal.circle is None:
+        return cal, warnings
+    sub = (slice(None), slice(None, None, 4), slice(None, None, 4))
+    diff = np.abs(samples[sub].astype(np.int16) - background[sub[1:]].astype(np.int16))
+    moving = (diff > MOVING).any(axis=0)
+    if not moving.any():
+        return cal, warnings
+    rows, cols = roi_slices(cal.rect, background.shape)
+    inside = np.zeros(background.shape, dtype=bool)
+    inside[rows, cols] = arena_region(cal, rows, cols, None) > 0 if cal.circle else True
+    outside = float((moving & ~inside[sub[1:]]).sum() / moving.sum())
+    if outside <= OUTSIDE_SHARE:
+        return cal, warnings
+    note = (
+        f"the arena found ({cal.source}) would leave {100 * outside:.0f}% of what moves"
+        " outside it; only its sharp edges are used"
+    )
+    return sharp, [*sharp_warnings, note]
 
 
 def arena_region(
