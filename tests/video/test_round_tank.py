@@ -89,6 +89,10 @@ def test_faint_straight_wall_is_the_arena_edge():
     u0, v0, w, h = find_arena_rect(img)
     assert (u0, v0, h) == (-0.5, -0.5, 200.0)
     assert 249.0 <= u0 + w <= 250.0
+    # the same line in the middle of the frame is something in the arena, not its wall
+    mid = np.full((200, 300), 173, dtype=np.uint8)
+    mid[:, 150:156] = 164
+    assert find_arena_rect(mid) == (-0.5, -0.5, 300.0, 200.0)
 
 
 def test_nothing_outside_a_round_tank_is_tracked(tank):
