@@ -46,7 +46,7 @@ from swarmrules.video.detect import (
 )
 from swarmrules.video.identity import IdentityResult, assign_identities, headings
 from swarmrules.video.learn import LEARN_FRAMES, Segmentation, learn_segmentation
-from swarmrules.video.link import Linker, bridge_gaps, resolve_crossings
+from swarmrules.video.link import Linker, bridge_gaps, crossing_events, resolve_crossings
 from swarmrules.video.split import shape_of, split_blob
 from swarmrules.video.videoio import (
     check_video_file,
@@ -565,7 +565,8 @@ def track_video(
         feats = turn_round(feats, np.cos(ahead - axis) < 0)
         ids = assign_identities(pixels, lone, jumped, feats, 1.5 * model.gate)
     if ids is not None and ids.used:
-        pixels, crossings = ids.positions, (0, 0)
+        # crossings seen, none swapped by motion: the appearance model settled them
+        pixels, crossings = ids.positions, (len(crossing_events(linker.tangles)), 0)
         axis = _reorder(axis, ids.order)
     else:
         pixels, crossings = resolve_crossings(pixels, linker.tangles)
