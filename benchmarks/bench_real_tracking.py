@@ -13,9 +13,10 @@ global map of identities), the median error, the identity switches and frames/s 
 whole ``track_video`` call, both passes, decoding included; best of ``--repeats``, and
 the first run of the process, which also loads the compiled split kernel).
 
-Measured (issue 11, load average 6.5 on the 2 shared cores): all 8 within 29 px in
-99.2% of frames, identity accuracy 98.98%, median error 1.89 px, 28 switches, 117
-frames/s (the first run 94); the code before issue 11's speed-ups, same moment: 76.
+Measured (issue 11, on the 2 shared cores): all 8 within 29 px in 99.2% of frames,
+identity accuracy 98.98%, median error 1.89 px, 28 switches; 145 frames/s at load 4.2
+(the first run 103; the code before issue 11's speed-ups, same moment: 97), 172 at load
+3.9-4.7, 117 at load 6.5 (before: 76), 81 at load 6.4-6.9 (before: 49).
 """
 
 from __future__ import annotations
