@@ -102,6 +102,7 @@ def test_extract_extended_grammar(cli, tmp_path):
     assert code == 0, err
     out_dir = tmp_path / "ext"
     args = ("extract", path, "--grammar", "extended", "--generations", 2, "--population", 10)
+    args += ("--polish", 1)
     code, out, err = cli(*args, "--json", "-o", out_dir)
     assert code == 0, err
     record = json.loads(out)

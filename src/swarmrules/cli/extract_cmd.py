@@ -107,6 +107,13 @@ def add_parser(sub) -> None:
         "--max-nodes", type=positive_int, default=8, help="extended: tree size limit (nodes)"
     )
     x.add_argument("--max-depth", type=positive_int, default=2, help="extended: tree depth limit")
+    x.add_argument(
+        "--polish",
+        type=nonneg_int,
+        default=3,
+        help="extended: steepest descent after the GP from the N best trees and the N best "
+        "without random (0: none, faster)",
+    )
     r = p.add_argument_group("report and confidence")
     r.add_argument("--no-report", action="store_true", help="no report.html or figures in -o")
     r.add_argument(
@@ -252,7 +259,13 @@ def _run_extended(args, search: SearchConfig, traj, given, out: Path | None) -> 
     check_memory(obs.frames, obs.agents, search, args)
     with progress_bar(gp.generations, "extract") as bar:
         result = extract_extended(
-            obs, search, sim, gp, args.channels, progress=lambda *_: bar.update()
+            obs,
+            search,
+            sim,
+            gp,
+            args.channels,
+            polish=args.polish,
+            progress=lambda *_: bar.update(),
         )
     for w in warnings + result.warnings:
         warn(w)
