@@ -102,7 +102,7 @@ def run_targets(args) -> int:
         pos = simulate_nodes([tree], init[None], h0[None], heads[None], cfg)[0]
         obs = Trajectory(positions=pos, dt=1.0, arena=cfg.arena)
         t0 = time.perf_counter()
-        res = extract_extended(obs, SearchConfig(seed=args.seed), cfg, gp)
+        res = extract_extended(obs, SearchConfig(seed=args.seed), cfg, gp, polish=args.polish)
         seconds.append(time.perf_counter() - t0)
         same_form = canonical(res.tree).text == tree.text
         ok = same_form or same_motion(res.tree, tree, init, h0, heads, cfg)
@@ -215,6 +215,7 @@ def main(argv=None) -> int:
     p.add_argument("--population", type=int, default=60)
     p.add_argument("--generations", type=int, default=25)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--polish", type=int, default=3, help="steepest-descent starts (0: none)")
     p.add_argument("--peer", choices=("vicsek", "boids"))
     p.add_argument(
         "--paper", action="store_true", help="3-leaf paper targets instead of extended ones"
