@@ -263,12 +263,14 @@ def trajectory_metrics(
     beta2 = 0.0
     if n > 1:
         total = 0.0
+        first_x = X[:, 0].copy()  # contiguous: the rows are strided by the frames
+        first_y = Y[:, 0].copy()
         for i in range(n):
-            x0 = X[i, 0]
-            y0 = Y[i, 0]
+            x0 = first_x[i]
+            y0 = first_y[i]
             for j in range(i + 1, n):
-                dx = _image(X[j, 0] - x0, period, 0)
-                dy = _image(Y[j, 0] - y0, period, 1)
+                dx = _image(first_x[j] - x0, period, 0)
+                dy = _image(first_y[j] - y0, period, 1)
                 total += np.sqrt(dx * dx + dy * dy)
         dbar0 = total / (n * (n - 1) // 2)
         beta2 = sq_bound_lt(dbar0)

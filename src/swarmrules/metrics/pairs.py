@@ -212,20 +212,28 @@ def _window_counts_brute(raw, n, w, length, counts):
                 counts[j] += 1
 
 
+_BLOCK = 32  # agents i per pass over the others: each row j is read once per block
+
+
 @numba.njit(cache=True)
 def close_pairs(X, Y, n, fp, beta2, pairs, period=None):
     """Add PAIR_SHIFT to pairs[t] for every pair with d2 < beta2 at frame t, over all
-    fp frames at once (vectorised over frames, as the brute-force pass)."""
-    for i in range(n):
-        xi = X[i]
-        yi = Y[i]
-        for j in range(i + 1, n):
+    fp frames at once (vectorised over frames, as the brute-force pass). The pairs are
+    taken a block of agents i at a time, so that the rows j are read from memory once
+    per block, not once per agent (at 10,000 agents the rows no longer fit in cache);
+    the counts are whole numbers, exact in any order."""
+    for lo in range(0, n, _BLOCK):
+        hi = min(lo + _BLOCK, n)
+        for j in range(lo + 1, n):
             xj = X[j]
             yj = Y[j]
-            for t in range(fp):
-                ex = image(xj[t] - xi[t], period, 0)
-                ey = image(yj[t] - yi[t], period, 1)
-                pairs[t] += PAIR_SHIFT if ex * ex + ey * ey < beta2 else 0.0
+            for i in range(lo, min(hi, j)):
+                xi = X[i]
+                yi = Y[i]
+                for t in range(fp):
+                    ex = image(xj[t] - xi[t], period, 0)
+                    ey = image(yj[t] - yi[t], period, 1)
+                    pairs[t] += PAIR_SHIFT if ex * ex + ey * ey < beta2 else 0.0
 
 
 @numba.njit(cache=True)
