@@ -223,9 +223,18 @@ def write_json(path: Path, data: dict) -> None:
     atomic_write(path, lambda f: f.write(text.encode()))
 
 
+_QUIET = [False]  # set once per command by ``set_quiet`` (--quiet)
+
+
+def set_quiet(quiet: bool) -> None:
+    _QUIET[0] = bool(quiet)
+
+
 def progress_bar(total: int, desc: str) -> tqdm:
-    """A progress bar on stderr, shown only on a terminal."""
-    return tqdm(total=total, desc=desc, file=sys.stderr, disable=None, leave=False)
+    """A progress bar with an ETA on stderr, shown only on a terminal and without
+    ``--quiet`` (stdout, where ``--json`` goes, is never touched)."""
+    disable = True if _QUIET[0] else None  # None: tqdm shows it only on a terminal
+    return tqdm(total=total, desc=desc, file=sys.stderr, disable=disable, leave=False)
 
 
 def warn(message: str) -> None:

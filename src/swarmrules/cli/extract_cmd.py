@@ -177,7 +177,14 @@ def _run(args, search: SearchConfig, video: bool, out: Path | None) -> int:
     result, obs = found.result, found.obs
     for w in result.warnings:
         warn(w)
-    judged = assess(result, obs, alternatives=args.alternatives, seeds=args.confidence_seeds)
+    with progress_bar(args.confidence_seeds, "verdict") as bar:
+        judged = assess(
+            result,
+            obs,
+            alternatives=args.alternatives,
+            seeds=args.confidence_seeds,
+            progress=bar.update,
+        )
     record = result.to_dict(top=args.top) | {
         "input": str(args.input),
         "true_tree": traj.tree,

@@ -17,6 +17,7 @@ from swarmrules.cli import (
     track_cmd,
 )
 from swarmrules.cli.args import Parser
+from swarmrules.cli.common import set_quiet
 from swarmrules.errors import InputError, one_line
 
 COMMANDS = (simulate_cmd, metrics_cmd, extract_cmd, export_cmd, render_cmd, track_cmd)
@@ -32,11 +33,16 @@ def build_parser() -> Parser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     for command in COMMANDS:
         command.add_parser(sub)
+    for command_parser in sub.choices.values():
+        command_parser.add_argument(
+            "--quiet", action="store_true", help="no progress bars on stderr"
+        )
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    set_quiet(args.quiet)
     try:
         return args.run(args)
     except InputError as exc:

@@ -183,6 +183,7 @@ def replicate_scores(
     inputs: list[tuple[np.ndarray, np.ndarray]],
     sim: SimConfig,
     score: str,
+    progress=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Scores (trees, seed sets) and the chosen tree's (trees[0]) runs (runs, frames, 9).
 
@@ -195,6 +196,8 @@ def replicate_scores(
         evaluator.norm = norm
         scores[:, j], metrics = evaluator.scores_and_metrics(trees)  # (distinct trees)
         runs.append(metrics[0])  # the chosen tree's runs: the fidelity's, not simulated again
+        if progress is not None:
+            progress()
     return scores, np.concatenate(runs)
 
 
@@ -303,11 +306,13 @@ def assess(
     alternatives: int = 5,
     seeds: int = 16,
     seed: int | None = None,
+    progress=None,
 ) -> Assessment:
     """Re-simulate the top `alternatives` trees on `seeds` fresh seed sets and judge.
 
     traj: the observation as given to ``extract`` (it is prepared the same way); seed:
-    root of the fresh seed sets (default: the search seed, under its own spawn key)."""
+    root of the fresh seed sets (default: the search seed, under its own spawn key);
+    progress: called after each seed set."""
     if seeds < 2:
         raise InputError(f"confidence needs at least 2 fresh seed sets, got {seeds}")
     obs, _ = prepare_observation(traj, result.sim)
@@ -321,7 +326,7 @@ def assess(
         for s in confidence_seeds(search.seed if seed is None else seed, seeds)
     ]
     trees, search_fitness = _candidates(result, alternatives)
-    scores, runs = replicate_scores(trees, observed, norm, inputs, sim, search.score)
+    scores, runs = replicate_scores(trees, observed, norm, inputs, sim, search.score, progress)
     alts = _alternatives(trees, search_fitness, scores)
     equivalent = equivalent_trees(result.tree)
     fid = fidelity(observed, runs, norm)
