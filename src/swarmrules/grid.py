@@ -22,7 +22,16 @@ import math
 
 import numba
 
-__all__ = ["GEO_SIZE", "make_geometry", "build", "relink", "gather", "cell_of", "cell_count"]
+__all__ = [
+    "GEO_SIZE",
+    "make_geometry",
+    "max_cells",
+    "build",
+    "relink",
+    "gather",
+    "cell_of",
+    "cell_count",
+]
 
 _jit = numba.njit(cache=True, error_model="numpy", _nrt=False)
 _inline = numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -30,13 +39,13 @@ _inline = numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always
 _CW, _CH, _NX, _NY, _EPS, _X0, _Y0 = range(7)
 GEO_SIZE = 7
 _NEXT, _PREV, _CELL = range(3)
-_CELLS_PER_AGENT = 4.0  # at most about this many cells per agent: memory and build time
+_CELLS_PER_AGENT = 16.0  # at most about this many cells per agent: memory and build time
 
 
 @_jit
 def make_geometry(width, height, side, n, geo, x0=0.0, y0=0.0, eps=-1.0):
     """Fill ``geo`` for a W x H rectangle from (x0, y0) and cells of side >= ``side``,
-    enlarged so that there are at most about four cells per agent (nx * ny <= 4 n + 1).
+    enlarged so that there are at most ``max_cells(n)`` cells.
     The binning slack is ``eps``, by default 1e-9 (W + H)."""
     side = max(side, math.sqrt(width * height / (_CELLS_PER_AGENT * n + 1.0)))
     nx = max(1, int(width / side))
@@ -48,6 +57,12 @@ def make_geometry(width, height, side, n, geo, x0=0.0, y0=0.0, eps=-1.0):
     geo[_EPS] = 1e-9 * (width + height) if eps < 0.0 else eps
     geo[_X0] = x0
     geo[_Y0] = y0
+
+
+@_jit
+def max_cells(n):
+    """An upper bound of ``cell_count`` for n agents, whatever the rectangle."""
+    return int(_CELLS_PER_AGENT * n) + 2
 
 
 @_jit

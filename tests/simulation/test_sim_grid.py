@@ -110,7 +110,7 @@ def test_gather_lists_every_agent_in_a_box_once(periodic):
     ys = rng.uniform(0, h, n)
     geo = np.zeros(cells.GEO_SIZE)
     cells.make_geometry(w, h, 1.3, n, geo)
-    assert cells.cell_count(geo) <= 4 * n + 1
+    assert cells.cell_count(geo) <= cells.max_cells(n)
     head = np.zeros(cells.cell_count(geo), dtype=np.int64)
     links = np.zeros((3, n), dtype=np.int64)
     cells.build(xs, ys, n, geo, head, links)

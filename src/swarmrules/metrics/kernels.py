@@ -64,7 +64,9 @@ LANES = 8  # frames are padded to a multiple of this (one AVX-512 vector of floa
 # n (n - 1) / 2 < PAIR_SHIFT (2**26), so the packed pair counts stay exact.
 MAX_AGENTS = 10_000
 PAIRS_MIN = 500  # from this many agents the pairwise pass goes frame by frame (pairs.py)
-CHUNK = 16  # trajectories per prange task (one scratch allocation each)
+CHUNK = 16  # trajectories per prange task (one scratch allocation each) ...
+CHUNK_AGENTS = 100  # ... of fewer agents; bigger ones one per task, so that a small
+# batch (the verdict's 20 runs) is shared evenly between the cores
 _N_ROWS = 4  # scratch rows per agent: X, Y, nearest squared distance, packed mode counts
 _N_VECS = 11  # scratch rows per frame (see trajectory_metrics)
 
@@ -425,13 +427,15 @@ def trajectory_metrics(
 def batch_metrics(pos, sensing_distance, mode_window, out):
     """Fill ``out`` (batch, frames, 9) from ``pos`` (batch, frames, n, 2), in parallel.
 
-    The batch is cut into chunks of ``CHUNK`` trajectories, each with its own scratch.
+    The batch is cut into chunks of ``CHUNK`` trajectories (one for big swarms), each
+    with its own scratch.
     """
     batch = pos.shape[0]
-    chunks = (batch + CHUNK - 1) // CHUNK
+    size = CHUNK if pos.shape[2] < CHUNK_AGENTS else 1
+    chunks = (batch + size - 1) // size
     for c in numba.prange(chunks):
         scratch, order = make_scratch(pos.shape[1], pos.shape[2])
-        for b in range(c * CHUNK, min(batch, (c + 1) * CHUNK)):
+        for b in range(c * size, min(batch, (c + 1) * size)):
             trajectory_metrics(pos[b], sensing_distance, mode_window, out[b], scratch, order)
 
 
@@ -439,11 +443,12 @@ def batch_metrics(pos, sensing_distance, mode_window, out):
 def batch_metrics_periodic(pos, sensing_distance, mode_window, out, width, height):
     """``batch_metrics`` on a torus of periods (width, height)."""
     batch = pos.shape[0]
-    chunks = (batch + CHUNK - 1) // CHUNK
+    size = CHUNK if pos.shape[2] < CHUNK_AGENTS else 1
+    chunks = (batch + size - 1) // size
     for c in numba.prange(chunks):
         scratch, order = make_scratch(pos.shape[1], pos.shape[2])
         period = (width, height)  # built inside: parallel loops take no tuple from outside
-        for b in range(c * CHUNK, min(batch, (c + 1) * CHUNK)):
+        for b in range(c * size, min(batch, (c + 1) * size)):
             trajectory_metrics(
                 pos[b], sensing_distance, mode_window, out[b], scratch, order, period
             )

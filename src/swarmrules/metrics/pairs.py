@@ -251,7 +251,7 @@ def pair_pass(X, Y, n, frames, sense2, w, NN, MC, pairs, period=None):
     s_ext = np.empty(3 * n)
     p_ext = np.empty(3 * n, dtype=np.int64)
     geo = np.zeros(cells.GEO_SIZE)
-    head = np.empty(4 * n + 2, dtype=np.int64)
+    head = np.empty(cells.max_cells(n), dtype=np.int64)
     links = np.empty((3, n), dtype=np.int64)
     side = math.sqrt(sense2) * (1.0 + 1e-6)
     lx = 0.0 if period is None else period[0]

@@ -847,7 +847,7 @@ GRID_MIN_PERIODIC = 128
 def make_grid(n, params):
     """The grid scratch of a swarm of n agents (see ``simulate_one`` for params)."""
     speed, tick, radius, width, height, d_sense, perception = params[:7]
-    side = max(d_sense, 2.0 * radius)
+    side = 2.0 * radius  # the collision searches, most of the work, reach 2r
     geo = np.zeros(cells.GEO_SIZE)
     cells.make_geometry(width, height, side, n, geo)
     head = np.zeros(cells.cell_count(geo), dtype=np.int64)
