@@ -839,8 +839,8 @@ def max_overlap(pos, radius, period=None):
 
 # below these many agents the vectorised brute-force loops are faster (walls, torus;
 # benchmarks/bench_scaling.py --crossover)
-GRID_MIN = 256
-GRID_MIN_PERIODIC = 128
+GRID_MIN = 200
+GRID_MIN_PERIODIC = 100
 
 
 @_allocating
