@@ -5,7 +5,8 @@ on-disk numba cache and thread counts are controlled.
 
 - simulation + metrics throughput, 20 agents x 100 ticks, one thread (swarms/s/core);
 - one extraction with GA defaults, after compilation (wall seconds);
-- first-call compile time with an empty numba cache and with a warm one.
+- first-call compile time with an empty numba cache and with a warm one;
+- the scaling table up to 1,000 agents (``bench_scaling.py --quick``).
 """
 
 from __future__ import annotations
@@ -20,7 +21,14 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 # the speed benchmarks; the accuracy studies (bench_video_extraction.py, bench_verdict.py)
 # take minutes and are run by hand, see the README
-SPEED_SCRIPTS = ("bench_tracking.py", "bench_real_tracking.py", "bench_paper.py")
+# (bench_scaling.py --quick: 20 to 1,000 agents, about half a minute; the full table to
+# 10,000 agents is run by hand)
+SPEED_SCRIPTS = (
+    "bench_tracking.py",
+    "bench_real_tracking.py",
+    "bench_paper.py",
+    "bench_scaling.py --quick",
+)
 
 THROUGHPUT = """
 import json, time, numpy as np
@@ -100,8 +108,9 @@ def main() -> None:
     for name, value, target in rows:
         print(f"{name:<{width}}  {value:<28}  {target}")
     for extra in SPEED_SCRIPTS:
+        script, *options = extra.split()
         print(f"\n# {extra}", flush=True)
-        subprocess.run([sys.executable, str(HERE / extra)], check=False)
+        subprocess.run([sys.executable, str(HERE / script), *options], check=False)
 
 
 if __name__ == "__main__":

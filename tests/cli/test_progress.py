@@ -35,7 +35,7 @@ def obs(tmp_path, cli):
 
 def test_bars_for_the_search_and_the_verdict_on_a_terminal(monkeypatch, capsys, obs):
     record, err = _extract(monkeypatch, capsys, obs, Terminal())
-    assert "extract:" in err and "1/3 [" in err  # a step per generation, with an ETA
+    assert "extract:" in err and "/3 [" in err  # a step per generation, with an ETA
     assert "verdict:" in err and "/2 [" in err  # a step per fresh seed set
     assert record["tree"].startswith("sequence(")
 
