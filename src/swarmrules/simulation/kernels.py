@@ -839,15 +839,15 @@ def max_overlap(pos, radius, period=None):
 
 # below these many agents the vectorised brute-force loops are faster (walls, torus;
 # benchmarks/bench_scaling.py --crossover)
-GRID_MIN = 256
-GRID_MIN_PERIODIC = 128
+GRID_MIN = 200
+GRID_MIN_PERIODIC = 100
 
 
 @_allocating
 def make_grid(n, params):
     """The grid scratch of a swarm of n agents (see ``simulate_one`` for params)."""
     speed, tick, radius, width, height, d_sense, perception = params[:7]
-    side = max(d_sense, 2.0 * radius)
+    side = 2.0 * radius  # the collision searches, most of the work, reach 2r
     geo = np.zeros(cells.GEO_SIZE)
     cells.make_geometry(width, height, side, n, geo)
     head = np.zeros(cells.cell_count(geo), dtype=np.int64)
