@@ -96,13 +96,14 @@ def crossover(boundary: str) -> list[dict]:
         params = _kernel_params(cfg)
         row = {"agents": agents}
         out = np.zeros((swarms, TICKS + 1, agents, 2))
-        for use_grid in (0, 1):
+        for use_grid in (False, True):
             t0 = time.perf_counter()
             for b in range(swarms):
+                grid = sim_kernels.make_grid(agents, params) if use_grid else None
                 sim_kernels.simulate_one(leaves[b], init[b], heads[b], params, out[b],
-                                         cfg.period, use_grid)  # fmt: skip
+                                         cfg.period, grid)  # fmt: skip
             row[f"sim_{'grid' if use_grid else 'brute'}"] = (time.perf_counter() - t0) / swarms
-        for by_frame in (0, 1):
+        for by_frame in (None, True):
             res = np.zeros((TICKS + 1, 9))
             scratch, order = metric_kernels.make_scratch(TICKS + 1, agents)
             t0 = time.perf_counter()

@@ -2,10 +2,10 @@
 brute-force loops.
 
 For many (tree, start, headings, world) cases, on walls and on tori, simulates each
-swarm with the simulator's pair searches through cell lists (``use_grid=1``) and by
-brute force (``use_grid=0``, the code every swarm ran before), and measures each
-trajectory with the metrics' pairwise pass frame by frame (``by_frame=1``) and over all
-frames at once (``by_frame=0``); compares with ``np.array_equal``::
+swarm with the simulator's pair searches through cell lists (``grid=make_grid(...)``)
+and by brute force (``grid=None``, the code every swarm ran before), and measures each
+trajectory with the metrics' pairwise pass frame by frame (``by_frame=True``) and over
+all frames at once (``by_frame=None``); compares with ``np.array_equal``::
 
     .venv/bin/python benchmarks/verify_grid.py --cases 600
 
@@ -65,7 +65,7 @@ def _case(rng: np.random.Generator, k: int) -> tuple[SimConfig, np.ndarray, np.n
     return cfg, np.pad(leaves, (0, 6 - len(leaves)), constant_values=-1), initial, headings
 
 
-def _metrics(traj: np.ndarray, cfg: SimConfig, by_frame: int) -> np.ndarray:
+def _metrics(traj: np.ndarray, cfg: SimConfig, by_frame: bool | None) -> np.ndarray:
     frames, agents = traj.shape[:2]
     out = np.zeros((frames, 9))
     scratch, order = metric_kernels.make_scratch(frames, agents)
@@ -99,14 +99,14 @@ def main() -> None:
         sizes.append(initial.shape[0])
         params = _kernel_params(cfg)
         runs = []
-        for use_grid in (0, 1):
+        for grid in (None, sim_kernels.make_grid(initial.shape[0], params)):
             out = np.zeros((headings.shape[0] + 1, *initial.shape))
-            sim_kernels.simulate_one(leaves, initial, headings, params, out, cfg.period, use_grid)
+            sim_kernels.simulate_one(leaves, initial, headings, params, out, cfg.period, grid)
             runs.append(out)
         same_sim += np.array_equal(runs[0], runs[1])
-        same_met += np.array_equal(_metrics(runs[0], cfg, 0), _metrics(runs[0], cfg, 1))
+        same_met += np.array_equal(_metrics(runs[0], cfg, None), _metrics(runs[0], cfg, True))
         pos, pcfg = _points(rng, k)
-        same_pts += np.array_equal(_metrics(pos, pcfg, 0), _metrics(pos, pcfg, 1))
+        same_pts += np.array_equal(_metrics(pos, pcfg, None), _metrics(pos, pcfg, True))
     n = args.cases
     print(f"trajectories: {same_sim} of {n} cases bit for bit equal, cell lists vs brute force")
     print(f"their nine metric channels: {same_met} of {n} equal, frame by frame vs all at once")

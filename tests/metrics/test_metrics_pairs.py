@@ -12,7 +12,7 @@ from swarmrules.metrics import kernels as mk
 def _both(pos, sensing=1.0, window=0.1, period=None):
     frames, agents = pos.shape[:2]
     outs = []
-    for by_frame in (0, 1):
+    for by_frame in (None, True):
         out = np.zeros((frames, 9))
         scratch, order = mk.make_scratch(frames, agents)
         mk.trajectory_metrics(pos, sensing, window, out, scratch, order, period, by_frame)
@@ -60,7 +60,7 @@ def test_hand_checked_frame():
     # 3 agents on a line 0, 1, 3 m: nearest 1, 1, 2 (mean 4/3); within 1 m: one pair
     # (local density 2/3); mean pair distance of frame 0 is 2: pairs closer are (0,1), 1/3
     pos = np.array([[[0.0, 0.0], [1.0, 0.0], [3.0, 0.0]]])
-    for by_frame in (0, 1):
+    for by_frame in (None, True):
         out = np.zeros((1, 9))
         scratch, order = mk.make_scratch(1, 3)
         mk.trajectory_metrics(pos, 1.0, 0.1, out, scratch, order, None, by_frame)

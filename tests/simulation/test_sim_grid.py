@@ -19,9 +19,10 @@ def _both(tree, initial, cfg, ticks=30, seed=0):
     leaves = encode_batch([parse_tree(tree)])[0]
     heads = np.random.default_rng(seed).random((ticks, len(initial))) * 2 * math.pi
     runs = []
-    for use_grid in (0, 1):
+    params = _kernel_params(cfg)
+    for grid in (None, kernels.make_grid(len(initial), params)):
         out = np.zeros((ticks + 1, len(initial), 2))
-        kernels.simulate_one(leaves, initial, heads, _kernel_params(cfg), out, cfg.period, use_grid)
+        kernels.simulate_one(leaves, initial, heads, params, out, cfg.period, grid)
         runs.append(out)
     return runs
 
@@ -174,5 +175,6 @@ def test_batch_equals_loop_above_the_threshold():
     for b in range(3):
         out = np.zeros((21, n, 2))
         params = _kernel_params(cfg)
-        kernels.simulate_one(leaves[b], init[b], heads[b], params, out, cfg.period, 1)
+        grid = kernels.make_grid(n, params)
+        kernels.simulate_one(leaves[b], init[b], heads[b], params, out, cfg.period, grid)
         assert np.array_equal(batch[b], out)

@@ -180,11 +180,11 @@ def _circular_com(rows, n, frames, length, com, cos_sum, sin_sum):
 
 
 @numba.njit(cache=True)
-def _canonical_order(pos, order):
+def _canonical_order(pos, order, by_frame=None):
     """Agent indices sorted by frame-0 (x, y), ties by index: an insertion sort for few
-    agents, two stable sorts (by y, then by x) for many (the same order)."""
+    agents, two stable sorts (by y, then by x) for many (``by_frame``; the same order)."""
     n = pos.shape[1]
-    if n >= PAIRS_MIN:
+    if by_frame is not None:
         by_y = np.argsort(pos[0, :, 1], kind="mergesort")
         by_x = np.argsort(pos[0, :, 0][by_y], kind="mergesort")
         for i in range(n):
@@ -210,12 +210,13 @@ def _canonical_order(pos, order):
 
 @numba.njit(cache=True)
 def trajectory_metrics(
-    pos, sensing_distance, mode_window, out, scratch, order, period=None, by_frame=-1
+    pos, sensing_distance, mode_window, out, scratch, order, period=None, by_frame=None
 ):
     """Fill ``out`` (frames, 9) with the metrics of one trajectory ``pos`` (frames, n, 2);
-    ``period``: None (walls) or (W, H) of a torus. ``by_frame``: 1 the pairwise pass
-    frame by frame (``pairs.pair_pass``), 0 over all frames at once, -1 (default) frame
-    by frame from ``PAIRS_MIN`` agents on (the same bits).
+    ``period``: None (walls) or (W, H) of a torus. ``by_frame``: None the pairwise pass
+    over all frames at once, True frame by frame (``pairs.pair_pass``; the same bits,
+    faster from ``PAIRS_MIN`` agents on). Decided by the argument's type at compile time,
+    so that small swarms never compile the frame-by-frame pass.
 
     ``scratch, order = make_scratch(frames, n)`` (contents on entry do not matter).
     With a single agent there is no other agent: nn_distance, local_density and
@@ -228,7 +229,7 @@ def trajectory_metrics(
     sense2 = sq_bound_le(sensing_distance)
     w = mode_window
 
-    _canonical_order(pos, order)
+    _canonical_order(pos, order, by_frame)
     X = scratch[0:n]
     Y = scratch[n : 2 * n]
     NN = scratch[2 * n : 3 * n]  # nearest squared distance of agent i at frame t
@@ -334,7 +335,7 @@ def trajectory_metrics(
             mci[t] = self_counts
     for t in range(fp):
         pairs[t] = 0.0
-    if by_frame == 1 or (by_frame < 0 and n >= PAIRS_MIN):
+    if by_frame is not None:
         pair_pass(X, Y, n, frames, sense2, w, NN, MC, pairs, period)
         for t in range(frames, fp):  # the padding repeats the last frame
             pairs[t] = pairs[frames - 1]
@@ -342,7 +343,7 @@ def trajectory_metrics(
                 NN[i, t] = NN[i, frames - 1]
                 MC[i, t] = MC[i, frames - 1]
         close_pairs(X, Y, n, fp, beta2, pairs, period)
-    for i in range(n if by_frame == 0 or (by_frame < 0 and n < PAIRS_MIN) else 0):
+    for i in range(n if by_frame is None else 0):
         xi = X[i]
         yi = Y[i]
         nni = NN[i]
@@ -424,7 +425,7 @@ def trajectory_metrics(
 
 
 @numba.njit(cache=True, parallel=True)
-def batch_metrics(pos, sensing_distance, mode_window, out):
+def batch_metrics(pos, sensing_distance, mode_window, out, by_frame=None):
     """Fill ``out`` (batch, frames, 9) from ``pos`` (batch, frames, n, 2), in parallel.
 
     The batch is cut into chunks of ``CHUNK`` trajectories (one for big swarms), each
@@ -436,11 +437,13 @@ def batch_metrics(pos, sensing_distance, mode_window, out):
     for c in numba.prange(chunks):
         scratch, order = make_scratch(pos.shape[1], pos.shape[2])
         for b in range(c * size, min(batch, (c + 1) * size)):
-            trajectory_metrics(pos[b], sensing_distance, mode_window, out[b], scratch, order)
+            trajectory_metrics(
+                pos[b], sensing_distance, mode_window, out[b], scratch, order, None, by_frame
+            )
 
 
 @numba.njit(cache=True, parallel=True)
-def batch_metrics_periodic(pos, sensing_distance, mode_window, out, width, height):
+def batch_metrics_periodic(pos, sensing_distance, mode_window, out, width, height, by_frame=None):
     """``batch_metrics`` on a torus of periods (width, height)."""
     batch = pos.shape[0]
     size = CHUNK if pos.shape[2] < CHUNK_AGENTS else 1
@@ -450,5 +453,5 @@ def batch_metrics_periodic(pos, sensing_distance, mode_window, out, width, heigh
         period = (width, height)  # built inside: parallel loops take no tuple from outside
         for b in range(c * size, min(batch, (c + 1) * size)):
             trajectory_metrics(
-                pos[b], sensing_distance, mode_window, out[b], scratch, order, period
+                pos[b], sensing_distance, mode_window, out[b], scratch, order, period, by_frame
             )

@@ -10,6 +10,7 @@ from swarmrules.errors import InputError
 from swarmrules.metrics.kernels import (
     MAX_AGENTS,
     N_CHANNELS,
+    PAIRS_MIN,
     batch_metrics,
     batch_metrics_periodic,
 )
@@ -123,8 +124,9 @@ def compute_metrics(
         arr = arr[np.newaxis]
     batch, frames = arr.shape[0], arr.shape[1]
     out = np.empty((batch, frames, N_CHANNELS), dtype=np.float64)
+    by_frame = True if arr.shape[2] >= PAIRS_MIN else None  # compiled only when used
     if batch and torus is None:
-        batch_metrics(arr, sensing, window, out)
+        batch_metrics(arr, sensing, window, out, by_frame)
     elif batch:
-        batch_metrics_periodic(arr, sensing, window, out, *torus)
+        batch_metrics_periodic(arr, sensing, window, out, *torus, by_frame)
     return out[0] if single else out

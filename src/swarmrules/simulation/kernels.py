@@ -1201,12 +1201,12 @@ def step(
 
 
 @_allocating
-def simulate_one(leaves, initial, headings, params, out, period=None, use_grid=-1):
+def simulate_one(leaves, initial, headings, params, out, period=None, grid=None):
     """One swarm: out (ticks + 1, N, 2) is filled, frame 0 being ``initial``. params:
     (speed, tick, radius, width, height, d_sense, perception, passes, tolerance);
-    period: None (walls) or (W, H) (torus). use_grid: 1 pair searches through cell
-    lists, 0 brute force, -1 (default) cell lists from ``GRID_MIN`` agents on (the
-    results are the same bits)."""
+    period: None (walls) or (W, H) (torus). grid: None (brute-force pair searches) or
+    ``make_grid(N, params)`` (cell lists; the same bits). The choice is made by the
+    argument's type, at compile time, so that small swarms never compile the grid."""
     speed, tick, radius, width, height, d_sense, perception, passes, tolerance = params
     n = initial.shape[0]
     m = lane_width(n)
@@ -1226,9 +1226,7 @@ def simulate_one(leaves, initial, headings, params, out, period=None, use_grid=-
     perc2 = perception * perception
     params = (speed, tick, radius, width, height, d_sense2, perc2, passes, tolerance, period)
     out[0] = initial
-    least = GRID_MIN if period is None else GRID_MIN_PERIODIC
-    if use_grid == 1 or (use_grid < 0 and n >= least):
-        grid = make_grid(n, params)
+    if grid is not None:
         worst = max_overlap_grid(initial, radius, period, grid)
         clean = worst < tolerance and inside(initial, radius, width, height, period)
         filled = _run(counts, headings, params, clean, scratch, out, grid)
@@ -1285,17 +1283,31 @@ def _run(counts, headings, params, clean, scratch, out, grid=None):
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def simulate_batch(leaves, initial, headings, params, out):
-    """Many independent swarms; row b of every array is one swarm (see ``simulate_one``)."""
+def simulate_batch(leaves, initial, headings, params, out, big=None):
+    """Many independent swarms; row b of every array is one swarm (see ``simulate_one``).
+    big: None (brute force) or True (cell lists; ``needs_grid``)."""
     for b in numba.prange(leaves.shape[0]):
-        simulate_one(leaves[b], initial[b], headings[b], params, out[b])
+        if big is None:
+            simulate_one(leaves[b], initial[b], headings[b], params, out[b])
+        else:
+            grid = make_grid(initial.shape[1], params)
+            simulate_one(leaves[b], initial[b], headings[b], params, out[b], None, grid)
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def simulate_batch_periodic(leaves, initial, headings, params, out):
+def simulate_batch_periodic(leaves, initial, headings, params, out, big=None):
     """``simulate_batch`` on a torus of periods (W, H) = (params[3], params[4])."""
     for b in numba.prange(leaves.shape[0]):
         # the tuple is built inside the loop: numba's parallel loops take no tuple of
         # tuples from outside
         period = (params[3], params[4])
-        simulate_one(leaves[b], initial[b], headings[b], params, out[b], period)
+        if big is None:
+            simulate_one(leaves[b], initial[b], headings[b], params, out[b], period)
+        else:
+            grid = make_grid(initial.shape[1], params)
+            simulate_one(leaves[b], initial[b], headings[b], params, out[b], period, grid)
+
+
+def needs_grid(agents: int, periodic: bool) -> bool:
+    """Whether swarms of this size run faster through cell lists."""
+    return agents >= (GRID_MIN_PERIODIC if periodic else GRID_MIN)

@@ -176,8 +176,10 @@ def simulate(
     out = np.empty((batch, ticks + 1, agents, 2), dtype=np.float64)
     if batch == 0:
         return out
-    run = kernels.simulate_batch if config.boundary == "walls" else kernels.simulate_batch_periodic
-    run(leaves, initial, headings, _kernel_params(config), out)
+    torus = config.boundary != "walls"
+    run = kernels.simulate_batch_periodic if torus else kernels.simulate_batch
+    big = True if kernels.needs_grid(agents, torus) else None  # compiled only when used
+    run(leaves, initial, headings, _kernel_params(config), out, big)
     return out
 
 
