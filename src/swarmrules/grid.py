@@ -89,13 +89,18 @@ def build(xs, ys, n, geo, head, links):
     for c in range(cell_count(geo)):
         head[c] = -1
     for i in range(n - 1, -1, -1):
-        c = cell_of(xs[i], ys[i], geo)
-        links[_NEXT, i] = head[c]
-        links[_PREV, i] = -1
-        links[_CELL, i] = c
-        if head[c] >= 0:
-            links[_PREV, head[c]] = i
-        head[c] = i
+        _push(i, cell_of(xs[i], ys[i], geo), head, links)
+
+
+@_inline
+def _push(i, c, head, links):
+    """File agent i first in cell c's list."""
+    links[_NEXT, i] = head[c]
+    links[_PREV, i] = -1
+    links[_CELL, i] = c
+    if head[c] >= 0:
+        links[_PREV, head[c]] = i
+    head[c] = i
 
 
 @_inline
@@ -114,12 +119,7 @@ def relink(i, x, y, geo, head, links):
         head[old] = nxt
     if nxt >= 0:
         links[_PREV, nxt] = prv
-    links[_NEXT, i] = head[c]
-    links[_PREV, i] = -1
-    links[_CELL, i] = c
-    if head[c] >= 0:
-        links[_PREV, head[c]] = i
-    head[c] = i
+    _push(i, c, head, links)
 
 
 @_inline

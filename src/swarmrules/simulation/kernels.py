@@ -879,28 +879,38 @@ def _near(x, y, reach, grid, period):
     )
 
 
+@_inline
+def _neighbours(xs, ys, i, reach2, least2, grid, period):
+    """The agents j != i with least2 <= d2 <= reach2 from agent i, in increasing index
+    order, into ``grid[4]``; returns how many."""
+    cand = grid[3]
+    sel = grid[4]
+    xi = xs[i]
+    yi = ys[i]
+    k = 0
+    for c in range(_near(xi, yi, math.sqrt(reach2), grid, period)):
+        j = cand[c]
+        dx = _image(xi - xs[j], period, 0)
+        dy = _image(yi - ys[j], period, 1)
+        d2 = dx * dx + dy * dy
+        if d2 <= reach2 and d2 >= least2 and j != i:
+            sel[k] = j
+            k += 1
+    _sort_few(sel, k)
+    return k
+
+
 @_jit
 def separation_sums_grid(xs, ys, n, d_sense2, sep_x, sep_y, period, grid):
     """``separation_sums`` through the grid: agent i's unit vectors from the others within
     sensing distance, added in increasing index of the other agent."""
     sep_x[:] = 0.0
     sep_y[:] = 0.0
-    cand = grid[3]
     sel = grid[4]
-    reach = math.sqrt(d_sense2)
     for i in range(n):
         xi = xs[i]
         yi = ys[i]
-        k = 0
-        for c in range(_near(xi, yi, reach, grid, period)):
-            j = cand[c]
-            dx = _image(xi - xs[j], period, 0)
-            dy = _image(yi - ys[j], period, 1)
-            d2 = dx * dx + dy * dy
-            if d2 <= d_sense2 and d2 >= _COINCIDENT2 and j != i:
-                sel[k] = j
-                k += 1
-        _sort_few(sel, k)
+        k = _neighbours(xs, ys, i, d_sense2, _COINCIDENT2, grid, period)
         sx = 0.0
         sy = 0.0
         for a in range(k):
@@ -920,21 +930,11 @@ def seen_sums_grid(xs, ys, n, perc2, seen_x, seen_y, seen_n, period, grid):
     seen_x[:] = 0.0
     seen_y[:] = 0.0
     seen_n[:] = 0.0
-    cand = grid[3]
     sel = grid[4]
-    reach = math.sqrt(perc2)
     for i in range(n):
         xi = xs[i]
         yi = ys[i]
-        k = 0
-        for c in range(_near(xi, yi, reach, grid, period)):
-            j = cand[c]
-            dx = _image(xi - xs[j], period, 0)
-            dy = _image(yi - ys[j], period, 1)
-            if dx * dx + dy * dy <= perc2 and j != i:
-                sel[k] = j
-                k += 1
-        _sort_few(sel, k)
+        k = _neighbours(xs, ys, i, perc2, -1.0, grid, period)  # (d2 >= -1: no bound)
         sx = 0.0
         sy = 0.0
         for a in range(k):
