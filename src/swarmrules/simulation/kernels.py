@@ -1254,21 +1254,9 @@ def _run(counts, headings, params, clean, scratch, out, grid=None):
         if grid is not None:  # (collide keeps it up to date; relax would not)
             cells.build(prev[:, 0], prev[:, 1], prev.shape[0], grid[0], grid[1], grid[2])
         step(
-            counts,
-            prev,
-            dest,
-            keys,
-            cos_h,
-            sin_h,
-            speed,
-            tick,
-            d_sense2,
-            perc2,
-            work,
-            walls,
-            period,
-            grid,
-        )
+            counts, prev, dest, keys, cos_h, sin_h, speed, tick, d_sense2, perc2, work, walls,
+            period, grid,
+        )  # fmt: skip
         was_clean = clean
         clean = collide(
             cur, prev, dest, keys, order, lanes, hints, radius, width, height, passes,
