@@ -5,8 +5,6 @@ import io
 import json
 import sys
 
-import pytest
-
 from swarmrules.cli.main import main
 
 
@@ -25,30 +23,22 @@ def _extract(monkeypatch, capsys, obs, stderr, *extra):
     return record, stderr.getvalue()
 
 
-@pytest.fixture
-def obs(tmp_path, cli):
-    path = tmp_path / "obs.npz"
-    code, _, err = cli("simulate", "A R S", "--agents", 6, "--ticks", 12, "-o", path)
-    assert code == 0, err
-    return path
-
-
-def test_bars_for_the_search_and_the_verdict_on_a_terminal(monkeypatch, capsys, obs):
-    record, err = _extract(monkeypatch, capsys, obs, Terminal())
+def test_bars_for_the_search_and_the_verdict_on_a_terminal(monkeypatch, capsys, small_obs):
+    record, err = _extract(monkeypatch, capsys, small_obs, Terminal())
     assert "extract:" in err and "/3 [" in err  # a step per generation, with an ETA
     assert "verdict:" in err and "/2 [" in err  # a step per fresh seed set
     assert record["tree"].startswith("sequence(")
 
 
-def test_no_bars_with_quiet_and_the_same_record(monkeypatch, capsys, obs):
-    loud, _ = _extract(monkeypatch, capsys, obs, Terminal())
-    record, err = _extract(monkeypatch, capsys, obs, Terminal(), "--quiet")
+def test_no_bars_with_quiet_and_the_same_record(monkeypatch, capsys, small_obs):
+    loud, _ = _extract(monkeypatch, capsys, small_obs, Terminal())
+    record, err = _extract(monkeypatch, capsys, small_obs, Terminal(), "--quiet")
     assert "extract:" not in err and "verdict:" not in err
     for key in ("seconds", "timings"):
         loud.pop(key), record.pop(key)
     assert record == loud
 
 
-def test_no_bars_off_a_terminal(monkeypatch, capsys, obs):
-    _, err = _extract(monkeypatch, capsys, obs, io.StringIO())
+def test_no_bars_off_a_terminal(monkeypatch, capsys, small_obs):
+    _, err = _extract(monkeypatch, capsys, small_obs, io.StringIO())
     assert "extract:" not in err and "verdict:" not in err
