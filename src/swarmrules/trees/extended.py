@@ -433,8 +433,4 @@ def random_node(
     return grow(0, kind)
 
 
-def paper_actions_only(actions) -> bool:
-    return all(a in ACTIONS for a in actions)
-
-
 assert N_ACTIONS == 9
