@@ -9,6 +9,9 @@ from swarmrules.experiments.records import RECORD_FIELDS
 from swarmrules.experiments.runner import run_benchmark
 from swarmrules.experiments.store import OUTPUTS
 
+# worker pools and a Dask cluster: on one xdist worker with tests/hostile/test_processes.py
+pytestmark = pytest.mark.xdist_group("processes")
+
 BEFORE = os.environ.get("NUMBA_NUM_THREADS")
 CONTRACT = ("targets", "exact", "high", "low", "zero", "mean_jaccard", "multiset_exact", "seconds")
 

@@ -13,6 +13,10 @@ import pytest
 
 from swarmrules.cli.main import main
 
+# one xdist worker runs these one after the other, with the cluster tests of
+# tests/experiments/test_runner.py: ports, kills and seconds-long timeouts
+pytestmark = pytest.mark.xdist_group("processes")
+
 SMALL = ["--targets", "4", "--population", "6", "--generations", "2", "--leaves", "2"]
 SMALL += ["--agents", "5", "--ticks", "15", "--batch", "1", "--workers", "1"]
 DASK_TIMEOUT = "3"

@@ -20,9 +20,12 @@ def _both(tree, initial, cfg, ticks=30, seed=0):
     heads = np.random.default_rng(seed).random((ticks, len(initial))) * 2 * math.pi
     runs = []
     params = _kernel_params(cfg)
-    for grid in (None, kernels.make_grid(len(initial), params)):
+    # brute force with the arguments simulate_batch passes (a period only on a torus, no
+    # grid): an explicit None would compile the whole simulator once more
+    brute = () if cfg.period is None else (cfg.period,)
+    for extra in (brute, (cfg.period, kernels.make_grid(len(initial), params))):
         out = np.zeros((ticks + 1, len(initial), 2))
-        kernels.simulate_one(leaves, initial, heads, params, out, cfg.period, grid)
+        kernels.simulate_one(leaves, initial, heads, params, out, *extra)
         runs.append(out)
     return runs
 

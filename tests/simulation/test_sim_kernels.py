@@ -68,11 +68,12 @@ def _tick_by_tick(leaves, initial, headings, config):
         kernels.heading_units(headings[t], cos_h, sin_h)
         d_sense = config.sensing_distance
         args = (config.speed, config.tick, d_sense * d_sense, np.inf, work, walls)
-        kernels.step(counts, out[t], dest, keys, cos_h, sin_h, *args)
+        # period and grid passed as the simulator passes them (no new specialisation)
+        kernels.step(counts, out[t], dest, keys, cos_h, sin_h, *args, None, None)
         passes, tolerance = config.relax_passes, config.overlap_tolerance
         clean = kernels.collide(
             out[t + 1], out[t], dest, keys, order, lanes, hints, r, width, height, passes,
-            tolerance, clean,
+            tolerance, clean, None, None,
         )  # fmt: skip
     return out
 

@@ -16,14 +16,17 @@ replaced by a stub).
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import importlib
 import os
-import shutil
 import subprocess
 import sys
 import tarfile
+import tempfile
 import types
 import zipfile
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -61,24 +64,39 @@ def cache_dir() -> Path:
     return Path(root) if root else Path.home() / ".cache" / "swarmrules"
 
 
+@contextlib.contextmanager
+def _locked(cache: Path) -> Iterator[None]:
+    """One process at a time fetches into ``cache`` (two pytest-xdist workers, two runs):
+    an exclusive lock on ``cache/.lock``, which the system drops if the process dies."""
+    cache.mkdir(parents=True, exist_ok=True)
+    with open(cache / ".lock", "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
 def _download(package: str, version: str, pattern: str, folder: Path) -> Path:
     """The file of ``package==version`` matching ``pattern`` in ``folder`` (or the shared
-    cache), downloaded with pip if needed. Raises OSError when the registry cannot be
-    reached."""
+    cache), downloaded with pip if needed (call it under ``_locked``). pip writes into a
+    private folder and the file is renamed into place, so a killed download leaves no
+    partial file behind. Raises OSError when the registry cannot be reached."""
     for where in (folder, _SHARED):
         found = sorted(where.glob(pattern)) if where.is_dir() else []
         if found:
             return found[0]
     folder.mkdir(parents=True, exist_ok=True)
-    done = subprocess.run(
-        [sys.executable, "-m", "pip", "download", "--no-deps", "--quiet", "-d", str(folder),
-         f"{package}=={version}"],
-        capture_output=True, text=True, check=False,
-    )  # fmt: skip
-    found = sorted(folder.glob(pattern))
-    if done.returncode or not found:
-        raise OSError(f"pip download {package}=={version} failed: {done.stderr[-300:]}")
-    return found[0]
+    with tempfile.TemporaryDirectory(dir=folder, prefix=".download-") as part:
+        done = subprocess.run(
+            [sys.executable, "-m", "pip", "download", "--no-deps", "--quiet", "-d", part,
+             f"{package}=={version}"],
+            capture_output=True, text=True, check=False,
+        )  # fmt: skip
+        found = sorted(Path(part).glob(pattern))
+        if done.returncode or not found:
+            raise OSError(f"pip download {package}=={version} failed: {done.stderr[-300:]}")
+        return found[0].replace(folder / found[0].name)
 
 
 def _wheel(package: str, folder: Path) -> Path:
@@ -93,11 +111,19 @@ def fetch_package(name: str, cache: Path | None = None) -> Path:
     cache = cache or cache_dir()
     version = PACKAGES[name]
     out = cache / "packages" / f"{name}-{version}"
-    if not out.is_dir():
-        archive = _download(name, version, f"{name}-{version}*", cache / "wheels")
-        part = out.with_name(out.name + ".part")
-        shutil.rmtree(part, ignore_errors=True)
-        part.mkdir(parents=True)
+    if out.is_dir():
+        return out
+    with _locked(cache):
+        if not out.is_dir():  # another process may have unpacked it meanwhile
+            _unpack(_download(name, version, f"{name}-{version}*", cache / "wheels"), out)
+    return out
+
+
+def _unpack(archive: Path, out: Path) -> None:
+    """A wheel's files, or an sdist's top folder, renamed into place as ``out``."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out.parent, prefix=f".{out.name}-") as part:
+        part = Path(part)
         if archive.suffix == ".whl":
             with zipfile.ZipFile(archive) as z:
                 z.extractall(part / "files")
@@ -105,10 +131,8 @@ def fetch_package(name: str, cache: Path | None = None) -> Path:
             with tarfile.open(archive) as t:  # the "data" filter from Python 3.11.4
                 safe = {"filter": "data"} if hasattr(tarfile, "data_filter") else {}
                 t.extractall(part, **safe)  # noqa: S202 (a pinned sdist from the registry)
-            (part / f"{name}-{version}").rename(part / "files")
+            (part / out.name).rename(part / "files")
         (part / "files").replace(out)
-        part.rmdir()
-    return out
 
 
 def fetch_member(name: str, cache: Path | None = None) -> Path:
@@ -116,13 +140,17 @@ def fetch_member(name: str, cache: Path | None = None) -> Path:
     cache = cache or cache_dir()
     package, member = MEMBERS[name]
     out = cache / "data" / f"{package}-{WHEELS[package]}" / name
-    if not out.is_file():
-        wheel = _wheel(package, cache / "wheels")
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp = out.with_suffix(out.suffix + ".part")
-        with zipfile.ZipFile(wheel) as z, open(tmp, "wb") as f:
-            f.write(z.read(member))
-        tmp.replace(out)
+    if out.is_file():
+        return out
+    with _locked(cache):
+        if not out.is_file():  # another process may have unzipped it meanwhile
+            wheel = _wheel(package, cache / "wheels")
+            out.parent.mkdir(parents=True, exist_ok=True)
+            with zipfile.ZipFile(wheel) as z:
+                data = z.read(member)
+            with tempfile.NamedTemporaryFile(dir=out.parent, suffix=".part", delete=False) as f:
+                f.write(data)
+            Path(f.name).replace(out)
     return out
 
 
