@@ -167,3 +167,71 @@ def test_scheduler_killed_one_line_then_resume_equals_local(
         for record in (mine, theirs):
             record.pop("seconds", None)
         assert mine == theirs
+
+
+# ------------------------------------------------------------ one extraction on a cluster
+EXTRACT = ["--population", "6", "--generations", "2", "--alternatives", "2"]
+EXTRACT += ["--confidence-seeds", "2", "--no-report", "--no-sensing-fit", "--grammar", "paper"]
+
+
+def extraction_record(folder) -> dict:
+    record = json.loads((folder / "result.json").read_text())
+    return {k: v for k, v in record.items() if k not in ("seconds", "timings", "input")}
+
+
+def test_extraction_on_a_cluster_equals_a_local_one(scheduler, tmp_path, capfd, monkeypatch):
+    monkeypatch.setenv("SWARMRULES_DASK_TIMEOUT", DASK_TIMEOUT)
+    assert (
+        main(
+            ["simulate", "A NE R", "--agents", "10", "--ticks", "30", "-o", str(tmp_path / "o.npz")]
+        )
+        == 0
+    )
+    w = worker(scheduler.args_address)
+    try:
+        local, remote = tmp_path / "local", tmp_path / "remote"
+        code, err = run_cli(capfd, "extract", tmp_path / "o.npz", *EXTRACT, "-o", local)
+        assert code == 0, err
+        code, err = run_cli(
+            capfd, "extract", tmp_path / "o.npz", *EXTRACT, "-o", remote,
+            "--scheduler", scheduler.args_address,
+        )  # fmt: skip
+        assert code == 0, err
+    finally:
+        stop(w)
+    a, b = extraction_record(local), extraction_record(remote)
+    assert a["runs"] > 10 and a["tree"]
+    assert a == b  # every score, ranking, verdict and fidelity, bit for bit
+
+
+def test_extraction_with_an_unreachable_scheduler_is_refused(tmp_path, capfd, monkeypatch):
+    monkeypatch.setenv("SWARMRULES_DASK_TIMEOUT", DASK_TIMEOUT)
+    assert (
+        main(
+            ["simulate", "A NE R", "--agents", "10", "--ticks", "30", "-o", str(tmp_path / "o.npz")]
+        )
+        == 0
+    )
+    out = tmp_path / "r"
+    address = f"tcp://127.0.0.1:{free_port()}"
+    code, err = run_cli(
+        capfd, "extract", tmp_path / "o.npz", *EXTRACT, "-o", out, "--scheduler", address
+    )
+    assert code == 2 and "cannot reach the Dask scheduler" in one_error_line(err)
+    assert not (out / "result.json").exists()
+
+
+def test_extraction_on_a_cluster_without_workers_is_refused(
+    scheduler, tmp_path, capfd, monkeypatch
+):
+    monkeypatch.setenv("SWARMRULES_DASK_TIMEOUT", DASK_TIMEOUT)
+    assert (
+        main(
+            ["simulate", "A NE R", "--agents", "10", "--ticks", "30", "-o", str(tmp_path / "o.npz")]
+        )
+        == 0
+    )
+    code, err = run_cli(
+        capfd, "extract", tmp_path / "o.npz", *EXTRACT, "--scheduler", scheduler.args_address
+    )
+    assert code == 2 and "no Dask workers are connected" in one_error_line(err)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import json
 import platform
@@ -33,6 +34,7 @@ from swarmrules.observation import detect_format, locked_folder, write_trajector
 from swarmrules.observation.formats import WORLD_NUMBERS, npz_shape
 from swarmrules.report import assess, write_report
 from swarmrules.report.html import FIGURES
+from swarmrules.search.cluster import on_cluster
 from swarmrules.search.extended import extract_extended, parse_library
 from swarmrules.search.extract import first_batch
 from swarmrules.search.gp import GPConfig
@@ -125,6 +127,12 @@ def add_parser(sub) -> None:
         help="best distinct trees re-simulated on fresh seeds for the verdict (default 5)",
     )
     r.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="Dask scheduler, e.g. tcp://host:8786: the extraction's batches of runs go to "
+        "its workers (the same results as here; docs/model.md, Big swarms)",
+    )
+    r.add_argument(
         "--confidence-seeds",
         type=positive_int,
         default=16,
@@ -159,11 +167,31 @@ OUTPUT_FILES += tuple(f"{name}.png" for name in FIGURES)
 def run(args: argparse.Namespace) -> int:
     video = Path(args.input).is_file() and detect_format(args.input) == "video"
     search = search_config(args, video=video)
-    if not args.output:
-        return _run(args, search, video, None)
-    out = check_output_dir(args.output, inputs=[args.input], files=OUTPUT_FILES)
-    with locked_folder(out):  # a second run into the same folder stops here, at once
+    out = None
+    if args.output:
+        out = check_output_dir(args.output, inputs=[args.input], files=OUTPUT_FILES)
+    with contextlib.ExitStack() as stack:
+        if out is not None:  # a second run into the same folder stops here, at once
+            stack.enter_context(locked_folder(out))
+        if args.scheduler:
+            stack.enter_context(_cluster(args.scheduler))
         return _run(args, search, video, out)
+
+
+@contextlib.contextmanager
+def _cluster(address: str):
+    """The block's batches on the Dask cluster at ``address`` (search.cluster); an
+    unreachable scheduler or one without workers is an InputError before any work."""
+    from swarmrules.experiments.runner import connect, dask_timeout, quiet_dask
+
+    with quiet_dask(False):
+        client = connect(address, dask_timeout())
+        try:
+            with on_cluster(client, address):
+                yield
+        finally:
+            with contextlib.suppress(Exception):
+                client.close(timeout=2)
 
 
 def check_memory(frames: int, agents: int, search: SearchConfig, args) -> None:

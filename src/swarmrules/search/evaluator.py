@@ -20,9 +20,8 @@ import numpy as np
 
 from swarmrules.config import SimConfig
 from swarmrules.fitness import Normaliser, fitness
-from swarmrules.metrics import compute_metrics
+from swarmrules.search.cluster import measure
 from swarmrules.search.memory import extraction_floor, runs_per_batch
-from swarmrules.simulation import simulate
 from swarmrules.trees import ACTIONS, Tree, encode_batch
 
 __all__ = ["Evaluator"]
@@ -96,9 +95,9 @@ class Evaluator:
         return np.split(m, np.cumsum(counts)[:-1])
 
     def _batch(self, rows: np.ndarray, init: np.ndarray, reps: np.ndarray) -> np.ndarray:
-        """Metrics (runs, frames, 9) of one batch; its positions are freed on return."""
-        pos = simulate(rows, init, self.headings[reps], self.config)
-        return compute_metrics(pos, sensing_distance=self.metric_sensing, period=self.config.period)
+        """Metrics (runs, frames, 9) of one batch, here or on the cluster of
+        ``cluster.on_cluster``; its positions are freed on return."""
+        return measure(rows, init, self.headings[reps], self.config, self.metric_sensing)
 
     def _score(self, runs: np.ndarray) -> float:
         d = fitness(self.observed, runs, self.norm)
