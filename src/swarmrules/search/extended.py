@@ -117,6 +117,7 @@ class ExtendedResult:
     sim: SimConfig
     normaliser: Normaliser | None = None
     warnings: list[str] = field(default_factory=list)
+    window: int | None = WINDOW  # ticks per window of the scoring runs (None: one run)
 
     @property
     def paper_tree(self) -> Tree | None:
@@ -139,6 +140,7 @@ class ExtendedResult:
             "runs": self.runs,
             "seconds": self.seconds,
             "channels": list(self.channels),
+            "window": self.window,
             "actions": list(self.gp.actions),
             "conditions": list(self.gp.conditions),
             "search": config_dict(self.search),
@@ -349,6 +351,7 @@ def extract_extended(
         sim=sim,
         normaliser=evaluator.norm,
         warnings=warnings,
+        window=window,
     )
 
 
