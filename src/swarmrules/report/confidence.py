@@ -35,7 +35,7 @@ import numpy as np
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.errors import InputError
 from swarmrules.fitness import Normaliser
-from swarmrules.metrics import compute_metrics
+from swarmrules.metrics import CHANNELS, compute_metrics
 from swarmrules.observation import Trajectory
 from swarmrules.report.fidelity import GAP_FLOOR, Fidelity, fidelity
 from swarmrules.report.motion import equivalent_trees, motion_signature
@@ -56,6 +56,7 @@ __all__ = [
     "equivalent_trees",
     "fidelity",
     "fresh_inputs",
+    "judge",
     "motion_signature",
     "replicate_scores",
     "verdict",
@@ -78,6 +79,7 @@ class Alternative:
     noise: float = 0.0  # standard deviation of the paired differences (seed noise)
     same_motion: bool = False  # proportional leaf vectors: the same controller
     distinguishable: bool | None = None  # None for the chosen tree itself
+    complexity: int | None = None  # extended grammar: nodes plus parameters (parsimony)
 
     @property
     def mean(self) -> float:
@@ -90,7 +92,7 @@ class Alternative:
     def to_dict(self) -> dict:
         return {
             "tree": self.tree.text,
-            "codes": self.tree.codes,
+            "codes": getattr(self.tree, "codes", None),
             "search_fitness": self.search_fitness,
             "mean": self.mean,
             "sd": self.sd,
@@ -100,7 +102,7 @@ class Alternative:
             "noise": self.noise,
             "same_motion": self.same_motion,
             "distinguishable": self.distinguishable,
-        }
+        } | ({} if self.complexity is None else {"complexity": self.complexity})
 
 
 @dataclass(frozen=True)
@@ -135,10 +137,22 @@ class Confidence:
             "confidence": {
                 "seeds": self.seeds,
                 "replicates": self.replicates,
-                "rule": "distinguishable: mean paired gap > 2 standard errors and "
-                f"> {GAP_FLOOR:g}, and not the same motion",
+                "rule": self.rule,
             },
         }
+
+    @property
+    def rule(self) -> str:
+        rule = (
+            f"distinguishable: mean paired gap > 2 standard errors and > {GAP_FLOOR:g}, "
+            "and not the same motion"
+        )
+        if self.alternatives[0].complexity is None:
+            return rule
+        return rule + (
+            f"; a more complex tree counts only when it scores better by more than "
+            f"{PARSIMONY:g} standard deviations of the chosen tree's fresh scores"
+        )
 
 
 @dataclass(frozen=True)
@@ -148,10 +162,14 @@ class Assessment:
     confidence: Confidence
     observation: Trajectory  # cleaned and on the model tick
     sim: SimConfig
-    observed_metrics: np.ndarray  # (frames, 9)
-    run_metrics: np.ndarray  # (runs, frames, 9): fresh runs of the chosen tree
+    observed_metrics: np.ndarray  # (frames, C)
+    run_metrics: np.ndarray  # (runs, frames, C): fresh runs of the chosen tree
     run_positions: np.ndarray  # (frames, agents, 2): the first fresh run of it
     normaliser: Normaliser
+    channels: tuple[str, ...] = CHANNELS  # the C metric channels' names
+    # the observation's frame of each metric row (None: 0, 1, ...); the extended
+    # grammar's series are windows end to end, each restarted from the observation
+    metric_frames: np.ndarray | None = None
 
 
 # --- fresh seeds -------------------------------------------------------------------
@@ -177,28 +195,22 @@ def fresh_inputs(
 
 
 def replicate_scores(
-    trees: list[Tree],
-    observed: np.ndarray,
-    norm: Normaliser,
-    inputs: list[tuple[np.ndarray, np.ndarray]],
-    sim: SimConfig,
-    score: str,
-    progress=None,
+    trees: list, evaluators, norm: Normaliser, progress=None
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Scores (trees, seed sets) and the chosen tree's (trees[0]) runs (runs, frames, 9).
+    """Scores (trees, seed sets) and the chosen tree's (trees[0]) runs (runs, frames, C).
 
-    One Evaluator per seed set, with the search's normaliser: its scoring code is the
-    search's, so a score here is one more draw of the search's fitness."""
-    scores = np.empty((len(trees), len(inputs)))
-    runs = []
-    for j, (initial, heads) in enumerate(inputs):
-        evaluator = Evaluator(observed, initial, heads, sim, score=score)
+    evaluators: one per fresh seed set (any iterable; built as it is consumed), each the
+    search's own kind of evaluator, given the search's normaliser here: its scoring code
+    is the search's, so a score here is one more draw of the search's fitness."""
+    columns, runs = [], []
+    for evaluator in evaluators:
         evaluator.norm = norm
-        scores[:, j], metrics = evaluator.scores_and_metrics(trees)  # (distinct trees)
+        scores, metrics = evaluator.scores_and_metrics(trees)  # (distinct trees)
+        columns.append(scores)
         runs.append(metrics[0])  # the chosen tree's runs: the fidelity's, not simulated again
         if progress is not None:
             progress()
-    return scores, np.concatenate(runs)
+    return np.stack(columns, axis=1), np.concatenate(runs)
 
 
 # --- comparison and verdict --------------------------------------------------------
@@ -213,15 +225,24 @@ def compare(chosen: np.ndarray, other: np.ndarray) -> tuple[float, float, float,
 
 
 def _alternatives(
-    trees: list[Tree], fit: list[float | None], scores: np.ndarray
+    trees: list, fit: list[float | None], scores: np.ndarray, signature=None, complexity=None
 ) -> list[Alternative]:
-    key = motion_signature(trees[0])
-    out = [Alternative(trees[0], fit[0], scores[0])]
+    """Each tree compared with trees[0]; ``signature`` (default ``motion_signature``)
+    says which move alike, ``complexity`` (extended grammar) how simple each is."""
+    signature = signature or motion_signature
+    size = complexity or (lambda _t: None)
+    key = signature(trees[0])
+    out = [Alternative(trees[0], fit[0], scores[0], complexity=size(trees[0]))]
     for tree, f, s in zip(trees[1:], fit[1:], scores[1:], strict=True):
         gap, se, noise, apart = compare(scores[0], s)
-        same = motion_signature(tree) == key
-        out.append(Alternative(tree, f, s, gap, se, noise, same, apart and not same))
+        same = signature(tree) == key
+        out.append(Alternative(tree, f, s, gap, se, noise, same, apart and not same, size(tree)))
     return out
+
+
+def _label(tree) -> str:
+    """A tree's short name: the paper's codes (A-NE-R), or an extended tree's text."""
+    return getattr(tree, "codes", None) or tree.text
 
 
 def _join(texts: list[str]) -> str:
@@ -257,46 +278,102 @@ def verdict_kind(text: str) -> str:
     return next(k for k in VERDICT_KINDS if text.startswith(k))
 
 
-def _verdict(alternatives: list[Alternative], equivalent: list[Tree]) -> tuple[str, str]:
+# An extended tree more complex than the chosen one is a rival only when it scores
+# better on the fresh seeds by more than this many standard deviations of the chosen
+# tree's score: the parsimony rule of the search (search.extended.NOISE_WIDTH) again.
+PARSIMONY = 2.0
+
+
+def _outscores(alt: Alternative, chosen: Alternative) -> bool:
+    """Whether a more complex tree fits clearly better than the simpler chosen one."""
+    return alt.gap < -max(PARSIMONY * chosen.sd, 2.0 * alt.gap_se, GAP_FLOOR)
+
+
+def _rivals(alternatives: list[Alternative]) -> tuple[list[Alternative], list[Alternative]]:
+    """(rivals, more complex trees parsimony set aside). Without complexities (the
+    paper's grammar, all trees one length) every alternative is a rival."""
+    chosen = alternatives[0]
+    rivals, complex_ = [], []
+    for a in alternatives[1:]:
+        simpler = None in (a.complexity, chosen.complexity) or a.complexity <= chosen.complexity
+        (rivals if simpler or _outscores(a, chosen) else complex_).append(a)
+    return rivals, complex_
+
+
+def _verdict(alternatives: list[Alternative], equivalent: list) -> tuple[str, str]:
     chosen = alternatives[0].tree
-    same = [a.tree for a in alternatives[1:] if a.same_motion]
+    rivals, complex_ = _rivals(alternatives)
+    same = [a.tree for a in rivals if a.same_motion]
     same += [t for t in equivalent if t.canonical not in {s.canonical for s in same}]
-    close = [a for a in alternatives[1:] if not a.distinguishable and not a.same_motion]
+    close = [a for a in rivals if not a.distinguishable and not a.same_motion]
     better = [a.tree for a in close if a.gap < -max(2.0 * a.gap_se, GAP_FLOOR)]
     noisy = [a.tree for a in close if a.tree not in better]
+    simplest = ""
+    if complex_:
+        n = len(complex_)
+        simplest = (
+            f"; {n} more complex tree{'s' if n > 1 else ''} fit{'' if n > 1 else 's'} "
+            "no better beyond the seed noise, and the simplest tree is chosen"
+        )
     if same or close:
         reasons = []
         if same:
-            reasons.append(f"{_join([t.codes for t in same])} moves exactly like it")
+            reasons.append(f"{_join([_label(t) for t in same])} moves exactly like it")
         if noisy:
             reasons.append(
-                f"{_join([t.codes for t in noisy])} scores within the noise between seeds"
+                f"{_join([_label(t) for t in noisy])} scores within the noise between seeds"
             )
         if better:
-            reasons.append(f"{_join([t.codes for t in better])} scores better on fresh seeds")
+            reasons.append(f"{_join([_label(t) for t in better])} scores better on fresh seeds")
         text = "ambiguous between " + _join([t.text for t in [chosen, *same, *noisy, *better]])
-        return text, f"{chosen.codes} is not the only fit: " + "; ".join(reasons)
+        return text, f"{_label(chosen)} is not the only fit: " + "; ".join(reasons) + simplest
     if len(alternatives) < 2:
         return "untested", "no alternative tree was re-simulated, so nothing was compared"
-    margins = [a.gap / a.gap_se for a in alternatives[1:] if a.gap_se > 0]
+    if not rivals:
+        return "unique", f"{_label(chosen)} is the simplest of the closest trees" + simplest
+    margins = [a.gap / a.gap_se for a in rivals if a.gap_se > 0]
+    what = "closest alternatives" if not complex_ else "closest alternatives as simple"
     why = (
-        f"each of the {len(alternatives) - 1} closest alternatives scores worse than "
-        f"{chosen.codes} by more than the noise between seeds"
+        f"each of the {len(rivals)} {what} scores worse than "
+        f"{_label(chosen)} by more than the noise between seeds"
     )
     if margins:
         why += f" (the closest call by {min(margins):.1f} standard errors)"
-    return "unique", why
+    return "unique", why + simplest
 
 
 # --- everything --------------------------------------------------------------------
 
 
-def _candidates(result: ExtractionResult, k: int) -> tuple[list[Tree], list[float | None]]:
+def _candidates(result, k: int) -> tuple[list, list[float | None]]:
     """The chosen tree, then the best other distinct trees of the ranking: k in all."""
     fit = {t.canonical: f for t, f in result.ranking}
     others = [t for t, _ in result.ranking if t.canonical != result.tree.canonical]
     trees = [result.tree, *others[: max(k - 1, 0)]]
     return trees, [fit.get(t.canonical) for t in trees]
+
+
+def check_seeds(seeds: int) -> None:
+    if seeds < 2:
+        raise InputError(f"confidence needs at least 2 fresh seed sets, got {seeds}")
+
+
+def judge(
+    result, evaluators, observed: np.ndarray, *, alternatives: int, seeds: int, **kw
+) -> tuple[Confidence, np.ndarray]:
+    """(Confidence, the chosen tree's fresh runs (runs, frames, C)) of either grammar:
+    the top ``alternatives`` trees of ``result`` scored by ``evaluators`` (one per fresh
+    seed set, the search's kind), with the search's normaliser. Keywords: ``channels``
+    (names of observed's columns), ``equivalent`` (trees moving like the chosen one),
+    ``signature`` and ``complexity`` (see ``_alternatives``), ``progress``."""
+    trees, search_fitness = _candidates(result, alternatives)
+    norm = result.normaliser  # fixed by the search: fresh scores are comparable
+    scores, runs = replicate_scores(trees, evaluators, norm, kw.get("progress"))
+    alts = _alternatives(trees, search_fitness, scores, kw.get("signature"), kw.get("complexity"))
+    equivalent = kw.get("equivalent", [])
+    fid = fidelity(observed, runs, norm, kw.get("channels", CHANNELS))
+    text, why = verdict(alts, equivalent, fid)
+    return Confidence(alts, equivalent, text, why, fid, seeds, result.search.replicates), runs
 
 
 def assess(
@@ -312,26 +389,29 @@ def assess(
 
     traj: the observation as given to ``extract`` (it is prepared the same way); seed:
     root of the fresh seed sets (default: the search seed, under its own spawn key);
-    progress: called after each seed set."""
-    if seeds < 2:
-        raise InputError(f"confidence needs at least 2 fresh seed sets, got {seeds}")
+    progress: called after each seed set. For the extended grammar see
+    ``report.extended.assess_extended``."""
+    check_seeds(seeds)
     obs, _ = prepare_observation(traj, result.sim)
     sim, search = result.sim, result.search
     observed = compute_metrics(
         obs.positions, sensing_distance=sim.sensing_distance, period=sim.period
     )
-    norm = result.normaliser  # fixed by the search: fresh scores are comparable
     inputs = [
         fresh_inputs(obs, search, sim, s)
         for s in confidence_seeds(search.seed if seed is None else seed, seeds)
     ]
-    trees, search_fitness = _candidates(result, alternatives)
-    scores, runs = replicate_scores(trees, observed, norm, inputs, sim, search.score, progress)
-    alts = _alternatives(trees, search_fitness, scores)
+    evaluators = (Evaluator(observed, i, h, sim, score=search.score) for i, h in inputs)
     equivalent = equivalent_trees(result.tree)
-    fid = fidelity(observed, runs, norm)
-    text, why = verdict(alts, equivalent, fid)
-    conf = Confidence(alts, equivalent, text, why, fid, seeds, search.replicates)
+    conf, runs = judge(
+        result,
+        evaluators,
+        observed,
+        alternatives=alternatives,
+        seeds=seeds,
+        equivalent=equivalent,
+        progress=progress,
+    )
     initial, heads = inputs[0]
     positions = simulate(encode_batch([result.tree]), initial[:1], heads[:1], sim)[0]
-    return Assessment(conf, obs, sim, observed, runs, positions, norm)
+    return Assessment(conf, obs, sim, observed, runs, positions, result.normaliser)

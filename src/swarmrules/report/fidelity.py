@@ -7,7 +7,8 @@ about 1 and the observation is not further out than a typical run.
 
 Per channel (``channel_shares``): the squared distance splits into the nine metric
 channels, so each channel's share of the observation's distance to the runs says which
-channels the tree does not reproduce; each is set beside the same channel's distance
+channels the tree does not reproduce (the nine, or the extended grammar's chosen
+channels); each is set beside the same channel's distance
 between the runs themselves.
 """
 
@@ -98,13 +99,15 @@ def _pair_sums(z: np.ndarray) -> np.ndarray:
     return np.concatenate(rows)
 
 
-def channel_shares(observed: np.ndarray, runs: np.ndarray, norm: Normaliser) -> tuple:
-    """One dict per metric channel: ``share`` of the observation's squared distance to the
-    runs (mean over runs; the shares sum to 1, or are all 0 when the runs reproduce the
-    observation exactly), ``to_observation`` and ``between_runs`` (root mean squared
-    distances in that channel), their ``ratio`` (None when the runs do not vary in it)
-    and ``reproduced`` (ratio at most ``NOT_REPRODUCED``; without variation, a distance
-    within ``GAP_FLOOR``)."""
+def channel_shares(
+    observed: np.ndarray, runs: np.ndarray, norm: Normaliser, names=CHANNELS
+) -> tuple:
+    """One dict per metric channel (``names``, in the columns' order): ``share`` of the
+    observation's squared distance to the runs (mean over runs; the shares sum to 1, or
+    are all 0 when the runs reproduce the observation exactly), ``to_observation`` and
+    ``between_runs`` (root mean squared distances in that channel), their ``ratio``
+    (None when the runs do not vary in it) and ``reproduced`` (ratio at most
+    ``NOT_REPRODUCED``; without variation, a distance within ``GAP_FLOOR``)."""
     z = norm.apply(runs)
     obs_sq = ((z - norm.apply(observed)[None]) ** 2).sum(axis=1).mean(axis=0)
     n = len(runs)
@@ -113,7 +116,7 @@ def channel_shares(observed: np.ndarray, runs: np.ndarray, norm: Normaliser) -> 
         between_sq = _pair_sums(z).mean(axis=0)
     total = float(obs_sq.sum())
     out = []
-    for c, name in enumerate(CHANNELS):
+    for c, name in enumerate(names):
         to_obs, between = float(np.sqrt(obs_sq[c])), float(np.sqrt(between_sq[c]))
         ratio = to_obs / between if between > GAP_FLOOR else None
         ok = to_obs <= GAP_FLOOR if ratio is None else ratio <= NOT_REPRODUCED
@@ -131,8 +134,9 @@ def channel_shares(observed: np.ndarray, runs: np.ndarray, norm: Normaliser) -> 
     return tuple(out)
 
 
-def fidelity(observed: np.ndarray, runs: np.ndarray, norm: Normaliser) -> Fidelity:
-    """d(O, runs) against d(run, run), with the search's distance.
+def fidelity(observed: np.ndarray, runs: np.ndarray, norm: Normaliser, names=CHANNELS) -> Fidelity:
+    """d(O, runs) against d(run, run), with the search's distance; observed (frames, C)
+    and runs (runs, frames, C) in the channels ``names`` (default the nine).
 
     Typicality treats each run in turn as a pseudo-observation: the share of runs whose
     mean distance to the other runs is at least the observation's (a rank p-value)."""
@@ -146,5 +150,5 @@ def fidelity(observed: np.ndarray, runs: np.ndarray, norm: Normaliser) -> Fideli
         typical = float((1 + np.sum(null >= to_obs - 1e-12)) / (n + 1))
         ratio = to_obs / between if between > GAP_FLOOR else None
     level, words = _fidelity_words(to_obs, between, typical, ratio)
-    channels = channel_shares(observed, runs, norm)
+    channels = channel_shares(observed, runs, norm, names)
     return Fidelity(to_obs, between, ratio, typical, n, level, f"{level}: {words}", channels)
