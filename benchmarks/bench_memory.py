@@ -74,6 +74,7 @@ def main() -> int:
         exe = str(Path(sys.executable).with_name("swarmrules"))
         commands = {
             "extract": [exe, "extract", str(path), "-o", str(folder / "result")]
+            + ["--grammar", "paper"]  # the figures measured before the extended default
             + args.extract_args.split(),
             "metrics": [exe, "metrics", str(path), "-o", str(folder / "metrics.csv")],
         }

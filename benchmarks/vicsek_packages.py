@@ -43,7 +43,8 @@ def run(package: str, settings: dict, fps: float, seed: int, folder: Path) -> di
     path = folder / f"{package}.csv"
     write_csv_long(Trajectory(positions=pos, dt=1.0 / fps, arena=arena), path)
     cli = Path(sys.executable).with_name("swarmrules")  # the console script beside python
-    cmd = [str(cli), "extract", str(path), "--fps", str(fps)]
+    # the README's figures are the paper grammar's (the extended one: bench_extended.py)
+    cmd = [str(cli), "extract", str(path), "--fps", str(fps), "--grammar", "paper"]
     cmd += ["--json", "-o", str(folder / package)]
     done = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if done.returncode:

@@ -2,7 +2,8 @@
 
 1. draw a random 3-leaf target tree (fixed seed) and simulate a swarm with it;
 2. render that swarm as a top-down video;
-3. extract the controller from the video alone (track, then search);
+3. extract the controller from the video alone (track, then search the extended
+   grammar, the default: the simplest tree within seed noise, here a paper tree);
 4. write the report (report.html, figures, result.json) and say where it is.
 """
 
@@ -37,12 +38,16 @@ def main() -> None:
     swarmrules("render", str(observation), "-o", str(video))
     print(f"video:           {video}")
     result = json.loads(swarmrules("extract", str(video), "--json", "-o", str(OUT)))
-    found = parse_tree(result["tree"])
-    exact = "exact" if multiset_exact(found, target) else "no"
-    print(f"extracted tree:  {found.text}")
-    print(f"match:           {exact} (set Jaccard {set_jaccard(found, target):.2f})")
+    print(f"extracted tree:  {result['tree']}")
+    if result["paper_tree"]:  # a tree of the paper's grammar: compare it with the target
+        found = parse_tree(result["paper_tree"])
+        exact = "exact" if multiset_exact(found, target) else "no"
+        print(f"match:           {exact} (set Jaccard {set_jaccard(found, target):.2f})")
+    else:
+        print("match:           no (a tree beyond the paper's grammar)")
     print(f"fitness:         {result['fitness']:.4f}")
-    print(f"verdict:         {result.get('verdict', 'n/a')}")
+    print(f"verdict:         {result['verdict']}")
+    print(f"fidelity:        {result['fidelity']['level']}")
     print(f"evaluations:     {result['evaluations']} distinct trees simulated")
     print(f"search time:     {result['seconds']:.2f} s (after compilation)")
     print(f"report:          {OUT / 'report.html'}")

@@ -45,7 +45,9 @@ def test_metrics_csv_and_json(cli, small_obs, tmp_path):
 
 def test_extract_json_contract_and_output_folder(cli, small_obs, tmp_path):
     out_dir = tmp_path / "res"
-    code, out, err = cli("extract", small_obs, "--json", "--generations", 5, "-o", out_dir)
+    code, out, err = cli(
+        "extract", small_obs, "--json", "--grammar", "paper", "--generations", 5, "-o", out_dir
+    )
     assert code == 0, err
     record = json.loads(out)  # exactly one JSON object
     for key in ("tree", "leaves", "fitness", "evaluations", "seconds"):

@@ -16,6 +16,7 @@ class Terminal(io.StringIO):
 def _extract(monkeypatch, capsys, obs, stderr, *extra):
     monkeypatch.setattr(sys, "stderr", stderr)
     argv = ["extract", str(obs), "--json", "--generations", "3", "--confidence-seeds", "2"]
+    argv += ["--grammar", "paper"]
     code = main([*argv, *extra])
     out = capsys.readouterr().out
     assert code == 0

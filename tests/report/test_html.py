@@ -88,6 +88,7 @@ def test_without_a_true_tree_only_the_extracted_one_is_drawn(stochastic_case, re
 def test_extract_writes_the_report(cli, small_obs, tmp_path):
     out = tmp_path / "res"
     args = ("--generations", 3, "--population", 10, "--replicates", 2, "--confidence-seeds", 4)
+    args += ("--grammar", "paper")
     code, stdout, err = cli("extract", small_obs, "--json", "-o", out, *args)
     assert code == 0, err
     record = json.loads(stdout)
@@ -118,6 +119,7 @@ def test_extract_writes_the_report(cli, small_obs, tmp_path):
 def test_text_output_and_no_report(cli, small_obs, tmp_path):
     out = tmp_path / "res"
     args = ("--generations", 2, "--population", 10, "--replicates", 2, "--alternatives", 3)
+    args += ("--grammar", "paper")
     code, stdout, err = cli("extract", small_obs, "-o", out, "--no-report", *args)
     assert code == 0, err
     assert "verdict:" in stdout and "fidelity:" in stdout and "report:" not in stdout

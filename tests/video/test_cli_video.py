@@ -55,7 +55,9 @@ def test_extract_from_video(cli, tmp_path):
     )
     assert code == 0, err
     result = tmp_path / "result"
-    code, out, err = cli("extract", video, "--json", "-o", result, "--generations", 5)
+    code, out, err = cli(
+        "extract", video, "--json", "-o", result, "--generations", 5, "--grammar", "paper"
+    )
     assert code == 0, err
     record = json.loads(out)  # exactly one JSON object on stdout
     assert {"tree", "leaves", "fitness", "evaluations", "seconds", "tracking"} <= set(record)

@@ -28,15 +28,18 @@ from swarmrules.cli.common import (
 from swarmrules.cli.outputs import check_output_dir
 from swarmrules.cli.track_cmd import add_track_options, run_tracker, summary_lines, track_options
 from swarmrules.config import VIDEO_START_NOISE, SearchConfig
+from swarmrules.errors import InputError
 from swarmrules.export.extended import to_btcpp_extended, to_dot_extended
-from swarmrules.observation import detect_format, locked_folder, write_trajectory
+from swarmrules.observation import atomic_write, detect_format, locked_folder, write_trajectory
 from swarmrules.observation.formats import WORLD_NUMBERS, npz_shape
 from swarmrules.report import assess, write_report
+from swarmrules.report.extended import assess_extended
 from swarmrules.report.html import FIGURES
 from swarmrules.search.extended import extract_extended, parse_library
 from swarmrules.search.extract import first_batch
 from swarmrules.search.gp import GPConfig
 from swarmrules.search.memory import check_extraction
+from swarmrules.trees.extended import parse_node
 from swarmrules.world import extract_in_world
 from swarmrules.world.infer import check_fit, infer_world
 from swarmrules.world.model import to_model
@@ -85,9 +88,10 @@ def add_parser(sub) -> None:
     x.add_argument(
         "--grammar",
         choices=("paper", "extended"),
-        default="paper",
-        help="paper: a Sequence of --leaves of the nine actions (default); extended: "
-        "nested Sequence/Fallback with conditions, searched by genetic programming",
+        default=None,
+        help="extended (default): nested Sequence/Fallback with conditions, searched by "
+        "genetic programming, answered with the simplest tree within seed noise; paper: "
+        "a Sequence of --leaves of the nine actions (the default with --search exhaustive)",
     )
     x.add_argument(
         "--actions",
@@ -152,11 +156,12 @@ def search_config(args: argparse.Namespace, *, video: bool = False) -> SearchCon
 
 
 OUTPUT_FILES = ("result.json", "observation.npz", "tracked.npz", "report.html")
-OUTPUT_FILES += ("controller.xml", "tree.dot")  # --grammar extended
+OUTPUT_FILES += ("controller.xml", "tree.dot")  # the extended grammar
 OUTPUT_FILES += tuple(f"{name}.png" for name in FIGURES)
 
 
 def run(args: argparse.Namespace) -> int:
+    args.grammar = grammar(args)
     video = Path(args.input).is_file() and detect_format(args.input) == "video"
     search = search_config(args, video=video)
     if not args.output:
@@ -192,6 +197,14 @@ def _check_npz_memory(args: argparse.Namespace, search: SearchConfig) -> None:
     check_memory(frames, agents, search, args)
 
 
+def grammar(args: argparse.Namespace) -> str:
+    """The grammar searched: extended unless asked, or implied by an exhaustive search
+    (it enumerates the paper's Sequences)."""
+    if args.grammar == "extended" and args.search == "exhaustive":
+        raise InputError("--search exhaustive enumerates the paper grammar: use --grammar paper")
+    return args.grammar or ("paper" if args.search == "exhaustive" else "extended")
+
+
 def _run(args, search: SearchConfig, video: bool, out: Path | None) -> int:
     tracking = None
     if video and args.radius and args.arena and args.count:
@@ -205,8 +218,42 @@ def _run(args, search: SearchConfig, video: bool, out: Path | None) -> int:
         _check_npz_memory(args, search)  # seconds, before the file is read
         traj = load_trajectory(args)
     given = given_world(args, traj)
-    if args.grammar == "extended":
-        return _run_extended(args, search, traj, given, out)
+    run = _run_extended if args.grammar == "extended" else _run_paper
+    record, judged, world = run(args, search, traj, given)
+    record |= {
+        "input": str(args.input),
+        "true_tree": traj.tree,
+        "world": world.to_dict(),
+        "robot": world.robot_settings(),
+        "versions": {"swarmrules": __version__, "python": platform.python_version()},
+    }
+    record |= judged.confidence.to_dict()
+    if tracking is not None:
+        record["tracking"] = tracking
+    if out:
+        saved = _placed(traj, world)
+        _write_outputs(out, saved, record, None if args.no_report else judged)
+    if args.json:
+        print(json.dumps({k: v for k, v in record.items() if k != "history"}))
+    else:
+        _print_text(record, out)
+    return 0
+
+
+def _verdict_bar(args, assess_fn, result, obs):
+    with progress_bar(args.confidence_seeds, "verdict") as bar:
+        return assess_fn(
+            result,
+            obs,
+            alternatives=args.alternatives,
+            seeds=args.confidence_seeds,
+            progress=bar.update,
+        )
+
+
+def _run_paper(args, search: SearchConfig, traj, given):
+    """The paper's grammar: the world inferred and the sensing range fitted with the
+    tree (``extract_in_world``), then the verdict. Returns (record, assessment, world)."""
     total = 1 if search.method == "exhaustive" else search.generations
     with progress_bar(total, "extract") as bar:
         found = extract_in_world(
@@ -220,38 +267,16 @@ def _run(args, search: SearchConfig, video: bool, out: Path | None) -> int:
     result, obs = found.result, found.obs
     for w in result.warnings:
         warn(w)
-    with progress_bar(args.confidence_seeds, "verdict") as bar:
-        judged = assess(
-            result,
-            obs,
-            alternatives=args.alternatives,
-            seeds=args.confidence_seeds,
-            progress=bar.update,
-        )
-    record = result.to_dict(top=args.top) | {
-        "input": str(args.input),
-        "true_tree": traj.tree,
-        "world": found.world.to_dict(),
-        "robot": found.world.robot_settings(),
-        "versions": {"swarmrules": __version__, "python": platform.python_version()},
-    }
+    judged = _verdict_bar(args, assess, result, obs)
+    record = {"grammar": "paper"} | result.to_dict(top=args.top)
     record["timings"] = {"infer_world": found.infer_seconds, "total": result.seconds}
-    record |= judged.confidence.to_dict()
-    if tracking is not None:
-        record["tracking"] = tracking
-    if out:
-        saved = _placed(traj, found.world)
-        _write_outputs(out, saved, record, None if args.no_report else judged)
-    if args.json:
-        print(json.dumps({k: v for k, v in record.items() if k != "history"}))
-    else:
-        _print_text(record, out)
-    return 0
+    return record, judged, found.world
 
 
-def _run_extended(args, search: SearchConfig, traj, given, out: Path | None) -> int:
-    """``--grammar extended``: the world inferred as for the paper grammar, then genetic
-    programming over the chosen library (no verdict or report yet)."""
+def _run_extended(args, search: SearchConfig, traj, given):
+    """The extended grammar: the world inferred as for the paper grammar, genetic
+    programming over the chosen library, then the same verdict and fidelity. The
+    sensing range is not fitted: the extended actions' ranges are tree parameters."""
     actions, conditions = parse_library(args.actions, args.conditions)
     gp = GPConfig(
         actions=actions,
@@ -264,6 +289,7 @@ def _run_extended(args, search: SearchConfig, traj, given, out: Path | None) -> 
     start = time.perf_counter()
     world, ticked, warnings = infer_world(traj, given)
     obs, sim = to_model(world, ticked)
+    infer_seconds = time.perf_counter() - start
     check_memory(obs.frames, obs.agents, search, args)
     with progress_bar(gp.generations, "extract") as bar:
         result = extract_extended(
@@ -277,36 +303,23 @@ def _run_extended(args, search: SearchConfig, traj, given, out: Path | None) -> 
         )
     for w in warnings + result.warnings:
         warn(w)
+    judged = _verdict_bar(args, assess_extended, result, obs)
+    if world.sensing.confidence != "exact":
+        world = world.with_sensing(world.sensing.value, SENSING_NOT_FITTED, "none")
+    paper = result.paper_tree
     record = result.to_dict(top=args.top) | {
-        "input": str(args.input),
-        "true_tree": traj.tree,
-        "world": world.to_dict(),
-        "robot": world.robot_settings(),
-        "versions": {"swarmrules": __version__, "python": platform.python_version()},
-        "timings": {"total": time.perf_counter() - start},
+        "paper_tree": None if paper is None else paper.text,
+        "leaves": None if paper is None else paper.names,
+        "codes": None if paper is None else paper.codes,
+        "timings": {"infer_world": infer_seconds, "total": time.perf_counter() - start},
     }
-    if out:
-        write_trajectory(_placed(traj, world), out / "observation.npz")
-        write_json(out / "result.json", record)
-        (out / "controller.xml").write_text(to_btcpp_extended(result.tree))
-        (out / "tree.dot").write_text(to_dot_extended(result.tree))
-    if args.json:
-        print(json.dumps({k: v for k, v in record.items() if k != "history"}))
-        return 0
-    if record["true_tree"]:
-        print(f"true tree:      {record['true_tree']}")
-    print(f"extracted tree: {record['tree']}  (simplest within seed noise)")
-    print(f"best tree:      {record['best_tree']}  score {record['best_fitness']:.4f}")
-    print(
-        f"score {record['fitness']:.4f}   seed noise {record['seed_noise']:.4f}   "
-        f"{record['evaluations']} distinct trees simulated   {record['seconds']:.2f} s"
-    )
-    print("fit against complexity:")
-    for row in record["fit_by_size"]:
-        print(f"  {row['complexity']:3d}  {row['fitness']:9.4f}  {row['tree']}")
-    if out:
-        print(f"results in {out}/")
-    return 0
+    return record, judged, world
+
+
+SENSING_NOT_FITTED = (
+    "not fitted (extended grammar: ranges are the trees' parameters; `separation` "
+    "senses at the default, one body length)"
+)
 
 
 def _placed(traj, world):
@@ -331,20 +344,38 @@ def _write_outputs(out: Path, traj, record: dict, judged=None) -> None:
     if "tracking" in record:
         write_trajectory(traj, out / "tracked.npz")  # the video's tracked trajectory
     write_json(out / "result.json", record)
+    if record["grammar"] == "extended":
+        tree = parse_node(record["tree"])
+        atomic_write(out / "controller.xml", lambda f: f.write(to_btcpp_extended(tree).encode()))
+        atomic_write(out / "tree.dot", lambda f: f.write(to_dot_extended(tree).encode()))
     if judged is not None:  # after result.json: a failing figure must not lose the result
         record["report"] = str(write_report(out, judged, record))
 
 
 def _print_text(record: dict, out: Path | None) -> None:
+    extended = record["grammar"] == "extended"
     if record["true_tree"]:
         print(f"true tree:      {record['true_tree']}")
-    print(f"extracted tree: {record['tree']}")
+    if extended:
+        print(f"extracted tree: {record['tree']}  (the simplest within seed noise)")
+        if record["paper_tree"]:
+            print(f"paper notation: {record['codes']}  (a tree of the paper's grammar)")
+        print(f"best tree:      {record['best_tree']}  score {record['best_fitness']:.4f}")
+    else:
+        print(f"extracted tree: {record['tree']}")
+    noise = f"   seed noise {record['seed_noise']:.4f}" if extended else ""
     print(
-        f"fitness {record['fitness']:.4f}   {record['evaluations']} distinct trees simulated"
-        f"   {record['seconds']:.2f} s"
+        f"fitness {record['fitness']:.4f}{noise}   {record['evaluations']} distinct trees "
+        f"simulated   {record['seconds']:.2f} s"
     )
+    if extended:
+        print("fit against complexity:")
+        for row in record["fit_by_size"]:
+            print(f"  {row['complexity']:3d}  {row['fitness']:9.4f}  {row['tree']}")
     print("closest alternatives:")
-    for alt in record["ranking"][1:]:
+    for alt in [a for a in record["ranking"] if a["tree"] != record["tree"]][
+        : len(record["ranking"]) - 1
+    ]:
         print(f"  {alt['fitness']:9.4f}  {alt['tree']}")
     print(f"verdict:        {record['verdict']} ({record['verdict_explanation']})")
     print(f"fidelity:       {record['fidelity']['words']}")

@@ -131,7 +131,7 @@ class Confidence:
             "verdict": self.verdict,
             "verdict_kind": verdict_kind(self.verdict),
             "verdict_explanation": self.explanation,
-            "alternatives": [a.to_dict() for a in self.alternatives],
+            "alternatives": self._alternatives_dicts(),
             "equivalent_trees": [t.text for t in self.equivalent],
             "fidelity": self.fidelity.to_dict(),
             "confidence": {
@@ -140,6 +140,16 @@ class Confidence:
                 "rule": self.rule,
             },
         }
+
+    def _alternatives_dicts(self) -> list[dict]:
+        """Each alternative's record; with complexities (the extended grammar) also
+        ``set_aside``: more complex than the chosen tree and not clearly better."""
+        aside = {id(a) for a in _rivals(self.alternatives)[1]}
+        out = [a.to_dict() for a in self.alternatives]
+        for a, d in zip(self.alternatives, out, strict=True):
+            if a.complexity is not None:
+                d["set_aside"] = id(a) in aside
+        return out
 
     @property
     def rule(self) -> str:

@@ -27,7 +27,9 @@ __all__ = [
     "RED",
     "draw_alternatives",
     "draw_channels",
+    "draw_fit_by_size",
     "draw_learning_curve",
+    "draw_node",
     "draw_snapshots",
     "draw_tree",
     "draw_trees",
@@ -88,14 +90,101 @@ def draw_tree(tree: Tree, ax=None, color: str = GREEN, title: str | None = None)
     return fig
 
 
-def draw_trees(extracted: Tree, true: Tree | None = None):
-    """The extracted tree (green), beside the true one (red) when it is known."""
+def draw_trees(extracted, true=None):
+    """The extracted tree (green), beside the true one (red) when it is known; either a
+    paper ``Tree`` or an extended ``Node`` (``draw_node``)."""
+
+    def draw(tree, *args):
+        return (draw_tree if isinstance(tree, Tree) else draw_node)(tree, *args)
+
     if true is None:
-        return draw_tree(extracted, title="extracted")
-    width = 1.6 + 1.5 * max(len(extracted.leaves), len(true.leaves))
-    fig, axes = plt.subplots(1, 2, figsize=(2 * width, 2.6), layout="constrained")
-    draw_tree(true, axes[0], RED, "true")
-    draw_tree(extracted, axes[1], GREEN, "extracted")
+        return draw(extracted, None, GREEN, "extracted")
+    width = 1.6 + 1.5 * max(_leaf_count(extracted), _leaf_count(true))
+    fig, axes = plt.subplots(1, 2, figsize=(2 * width, 2.6 + 0.8 * _depth(extracted, true)))
+    fig.set_layout_engine("constrained")
+    draw(true, axes[0], RED, "true")
+    draw(extracted, axes[1], GREEN, "extracted")
+    return fig
+
+
+def _leaf_count(tree) -> int:
+    return (
+        len(tree.leaves)
+        if isinstance(tree, Tree)
+        else sum(1 for n in tree.nodes() if not n.children)
+    )
+
+
+def _depth(*trees) -> int:
+    return max(0 if isinstance(t, Tree) else max(t.depth - 1, 0) for t in trees)
+
+
+def _layout(node, depth: int, at: list, out: list) -> float:
+    """Preorder (node, x, depth) into ``out``; leaves at successive x, a composite over
+    the middle of its children. Returns the node's x."""
+    if not node.children:
+        x = float(at[0])
+        at[0] += 1
+    else:
+        xs = [_layout(c, depth + 1, at, out) for c in node.children]
+        x = (xs[0] + xs[-1]) / 2
+    out.append((node, x, depth))
+    return x
+
+
+def draw_node(node, ax=None, color: str = GREEN, title: str | None = None):
+    """An extended tree (Sequence →, Fallback ?, conditions as ellipses, actions as
+    boxes, parameters in brackets), root on top, children left to right in tick order."""
+    leaves = _leaf_count(node)
+    fig, ax = _axes(ax, (1.6 + 1.5 * leaves, 1.6 + 0.8 * node.depth))
+    placed: list = []
+    _layout(node, 0, [0], placed)
+    where = {id(n): (x, -d) for n, x, d in placed}
+    for n, x, d in placed:
+        for c in n.children:
+            cx, cy = where[id(c)]
+            ax.plot([x, cx], [-d, cy], color=color, lw=1.2, zorder=1)
+    for n, x, d in placed:
+        ax.text(x, -d, *_node_label(n, color), ha="center", va="center", fontsize=9)
+    ax.set_xlim(-0.7, max(leaves - 1, 0) + 0.7)
+    ax.set_ylim(-max(d for _, _, d in placed) - 0.5, 0.5)
+    ax.axis("off")
+    if title:
+        ax.set_title(title, color=color, fontsize=10)
+    return fig
+
+
+def _node_label(node, color: str) -> tuple[str, dict]:
+    """(text, text keywords) of one node's box."""
+    from swarmrules.trees.extended import COND, SEQ
+
+    if node.children:
+        word = "Sequence  →" if node.kind == SEQ else "Fallback  ?"
+        box = {"boxstyle": "round,pad=0.45", "ec": color, "fc": color, "alpha": 0.25}
+        return word, {"fontweight": "bold", "bbox": box}
+    style = "ellipse,pad=0.3" if node.kind == COND else "round,pad=0.45"
+    box = {"boxstyle": style, "ec": color, "lw": 1.6, "fc": "white"}
+    text = node.name if not node.params else f"{node.name}\n{node.text[len(node.name) :]}"
+    return text, {"bbox": box}
+
+
+def draw_fit_by_size(by_size: list[dict], chosen: int, tolerance: float = 0.0, ax=None):
+    """Fit against complexity: the best score at each complexity (nodes plus parameters)
+    the search met, the chosen (simplest within the seed noise) tree marked, and the
+    band of scores within ``tolerance`` of the best."""
+    fig, ax = _axes(ax, (6, 3.4))
+    sizes = [row["complexity"] for row in by_size]
+    scores = [row["fitness"] for row in by_size]
+    ax.plot(sizes, scores, "o-", color=GREY, ms=4, label="best score at that complexity")
+    best = min(scores)
+    if tolerance > 0:
+        ax.axhspan(best, best + tolerance, color=ORANGE, alpha=0.2, lw=0, label="within seed noise")
+    if chosen in sizes:
+        ax.plot(chosen, scores[sizes.index(chosen)], "o", color=GREEN, ms=9, label="chosen")
+    ax.set_xlabel("complexity (nodes + parameters)")
+    ax.set_ylabel("score (lower is better)")
+    ax.legend(frameon=False, fontsize=8)
+    ax.grid(alpha=0.3)
     return fig
 
 
@@ -164,21 +253,36 @@ def draw_learning_curve(history: list[dict], ax=None):
     return fig
 
 
-def draw_channels(observed, runs, dt=1.0, axes=None):
-    """The nine metric channels: observed (red) against fresh runs of the extracted tree
-    (green median, band from the 10th to the 90th percentile when the runs vary).
+def _segments(frames) -> list[slice]:
+    """The rows of each window of a windowed series (a restart: ``frames`` not
+    increasing); one slice for a plain series."""
+    cuts = [0, *(np.flatnonzero(np.diff(frames) <= 0) + 1), len(frames)]
+    return [slice(a, b) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
 
-    observed: (frames, 9); runs: (runs, frames, 9)."""
-    fig, axes = _grid(axes, 3, 3, (10, 7))
-    t = np.arange(observed.shape[0]) * dt
+
+def draw_channels(observed, runs, dt=1.0, axes=None, names=CHANNELS, frames=None):
+    """The metric channels ``names`` (default the nine): observed (red) against fresh
+    runs of the extracted tree (green median, band from the 10th to the 90th percentile
+    when the runs vary).
+
+    observed: (frames, C); runs: (runs, frames, C); frames: the observation's frame of
+    each row (default 0, 1, ...), a windowed series drawn one window at a time."""
+    rows = -(-len(names) // 3)
+    fig, axes = _grid(axes, rows, 3, (10, 7 * rows / 3))
+    frames = np.arange(observed.shape[0]) if frames is None else np.asarray(frames)
     lo, mid, hi = np.percentile(runs, [10, 50, 90], axis=0)
-    for c, (ax, name) in enumerate(zip(axes.flat, CHANNELS, strict=True)):
-        ax.plot(t, observed[:, c], color=RED, lw=1.6, label="observed")
-        if np.any(hi[:, c] > lo[:, c]):
-            ax.fill_between(t, lo[:, c], hi[:, c], color=GREEN, alpha=0.25, lw=0)
-        ax.plot(t, mid[:, c], "--", color=GREEN, lw=1.4, label="extracted tree")
+    for c, (ax, name) in enumerate(zip(axes.flat, names, strict=False)):
+        for k, w in enumerate(_segments(frames)):
+            t = frames[w] * dt
+            ax.plot(t, observed[w, c], color=RED, lw=1.6, label=None if k else "observed")
+            if np.any(hi[w, c] > lo[w, c]):
+                ax.fill_between(t, lo[w, c], hi[w, c], color=GREEN, alpha=0.25, lw=0)
+            label = None if k else "extracted tree"
+            ax.plot(t, mid[w, c], "--", color=GREEN, lw=1.4, label=label)
         ax.set_title(name, fontsize=10)
         ax.grid(alpha=0.3)
+    for ax in axes.flat[len(names) :]:
+        ax.axis("off")
     axes[0, 0].legend(frameon=False, fontsize=8)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
@@ -197,7 +301,10 @@ def draw_alternatives(alternatives, ax=None):
         ax.errorbar(alt.mean, y, xerr=alt.sd, fmt="o", color=color, capsize=4, ms=6)
         if alt.search_fitness is not None:
             ax.plot(alt.search_fitness, y, "x", color="black", ms=7)
-    ax.set_yticks([-r for r in range(len(alternatives))], [a.tree.codes for a in alternatives])
+    ax.set_yticks(
+        [-r for r in range(len(alternatives))],
+        [getattr(a.tree, "codes", None) or a.tree.text for a in alternatives],
+    )
     ax.set_xlabel("score on fresh seeds (lower is better); × = fitness in the search")
     ax.grid(axis="x", alpha=0.3)
     ax.margins(y=0.15)

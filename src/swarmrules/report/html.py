@@ -18,31 +18,43 @@ from swarmrules.observation import atomic_write
 from swarmrules.report import figures
 from swarmrules.report.confidence import Assessment, verdict_kind
 from swarmrules.report.fidelity import NOT_REPRODUCED
+from swarmrules.search.extended import NOISE_WIDTH
 from swarmrules.trees import parse_tree
+from swarmrules.trees.extended import parse_node
 from swarmrules.world.record import world_rows
 
 __all__ = ["FIGURES", "animation_data", "render_figures", "render_html", "write_report"]
 
-FIGURES = ("tree", "snapshots", "learning_curve", "metrics", "alternatives")
+FIGURES = ("tree", "snapshots", "learning_curve", "metrics", "alternatives", "fit_by_size")
 FPS = 10  # animation frames per second of the page
 
 
 def render_figures(assessment: Assessment, record: dict) -> dict[str, bytes]:
-    """PNG bytes of every figure, by name (FIGURES)."""
+    """PNG bytes of every figure, by name (FIGURES; ``fit_by_size`` for the extended
+    grammar only)."""
     a, sim = assessment, assessment.sim
-    true = parse_tree(record["true_tree"]) if record.get("true_tree") else None
+    extended = record.get("grammar") == "extended"
+    true = record.get("true_tree")
+    true = (parse_node if extended else parse_tree)(true) if true else None
     obs = a.observation.positions
-    return {
+    channels = figures.draw_channels(
+        a.observed_metrics, a.run_metrics, sim.tick, names=a.channels, frames=a.metric_frames
+    )
+    out = {
         "tree": figures.png_bytes(figures.draw_trees(a.confidence.chosen, true)),
         "snapshots": figures.png_bytes(
             figures.draw_snapshots(obs, a.run_positions, sim.arena, sim.radius, sim.tick)
         ),
         "learning_curve": figures.png_bytes(figures.draw_learning_curve(record["history"])),
-        "metrics": figures.png_bytes(
-            figures.draw_channels(a.observed_metrics, a.run_metrics, sim.tick)
-        ),
+        "metrics": figures.png_bytes(channels),
         "alternatives": figures.png_bytes(figures.draw_alternatives(a.confidence.alternatives)),
     }
+    if extended:
+        chosen = a.confidence.alternatives[0].complexity
+        tolerance = NOISE_WIDTH * record["seed_noise"]
+        fit = figures.draw_fit_by_size(record["fit_by_size"], chosen, tolerance)
+        out["fit_by_size"] = figures.png_bytes(fit)
+    return out
 
 
 def animation_data(assessment: Assessment) -> dict:
@@ -179,6 +191,7 @@ def _header(record: dict) -> str:
     lines = [
         "<h1>swarmrules report</h1>",
         f'<p>Extracted tree: <span class="tree sim">{_E(record["tree"])}</span></p>',
+        _paper_notation(record),
         f'<p>True tree: <span class="tree obs">{_E(true)}</span></p>' if true else "",
         f'<p><span class="badge {kind}">{_E(v)}</span> {_E(record["verdict_explanation"])}.</p>',
         f"<p>Behavioural fidelity: {_E(record['fidelity']['words'])}.</p>",
@@ -187,6 +200,50 @@ def _header(record: dict) -> str:
         f"{record['seconds']:.2f} s</p>",
     ]
     return "\n".join(x for x in lines if x)
+
+
+def _paper_notation(record: dict) -> str:
+    """For the extended grammar: the tree's grammar, and its paper form when it has one."""
+    if record.get("grammar") != "extended":
+        return ""
+    paper = record.get("paper_tree")
+    line = (
+        f"In the paper's grammar: <code>{_E(paper)}</code>. "
+        if paper
+        else "Not a tree of the paper's grammar. "
+    )
+    return (
+        f'<p class="small">{line}The simplest tree scoring within the seed noise of the '
+        f"best, <code>{_E(record['best_tree'])}</code> ({record['best_fitness']:.4f}; "
+        f"seed noise {record['seed_noise']:.4f}).</p>"
+    )
+
+
+def _windows_note(record: dict) -> str:
+    if record.get("grammar") != "extended" or not record.get("window"):
+        return ""
+    return (
+        f'<p class="small">As the search scores them: windows of {record["window"]} ticks, '
+        "each run restarted from the observed positions and headings; the lines break "
+        "where a window starts. The pictures above are one free run from frame 1.</p>"
+    )
+
+
+def _fit_by_size(record: dict, fig: dict) -> str:
+    if "fit_by_size" not in fig:
+        return ""
+    rows = "".join(
+        f'<tr><td class="num">{r["complexity"]}</td><td class="num">{r["fitness"]:.4f}</td>'
+        f"<td><code>{_E(r['tree'])}</code></td></tr>"
+        for r in record["fit_by_size"]
+    )
+    head = "<tr><th>complexity</th><th>best score</th><th>tree</th></tr>"
+    note = (
+        '<p class="small">Complexity: nodes plus parameters. The answer is the simplest '
+        f"tree scoring within {NOISE_WIDTH:g} standard deviations of the best tree's seed "
+        "noise (the band).</p>"
+    )
+    return f"<h2>Fit against complexity</h2>{fig['fit_by_size']}{note}<table>{head}{rows}</table>"
 
 
 def _animation(assessment: Assessment) -> str:
@@ -217,6 +274,8 @@ def _status(alt: dict, index: int) -> str:
         return "chosen"
     if alt["same_motion"]:
         return "same motion"
+    if alt.get("set_aside"):
+        return "more complex, not clearly better"
     return "distinguishable" if alt["distinguishable"] else "within seed noise"
 
 
@@ -294,7 +353,8 @@ def _world_table(record: dict) -> str:
 
 
 def _details(record: dict) -> str:
-    keep = ("search", "sim", "versions", "warnings", "fidelity", "tracking")
+    keep = ("search", "sim", "channels", "window", "actions", "conditions")
+    keep += ("versions", "warnings", "fidelity", "tracking")
     text = json.dumps({k: record[k] for k in keep if k in record}, indent=2)
     return f"<details><summary>Run details</summary><pre>{_E(text)}</pre></details>"
 
@@ -306,6 +366,7 @@ def render_html(assessment: Assessment, record: dict, pngs: dict[str, bytes]) ->
         _header(record),
         "<h2>The tree</h2>",
         fig["tree"],
+        _fit_by_size(record, fig),
         _animation(assessment),
         "<h2>Snapshots</h2>",
         fig["snapshots"],
@@ -316,6 +377,7 @@ def render_html(assessment: Assessment, record: dict, pngs: dict[str, bytes]) ->
         "<h2>Learning curve</h2>",
         fig["learning_curve"],
         "<h2>Swarm metrics, observed and extracted</h2>",
+        _windows_note(record),
         fig["metrics"],
         _world_table(record),
         _details(record),
