@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from swarmrules.report.html import FIGURES
+from swarmrules.report.html import EXTENDED_FIGURES
 
 QUICK = ("--generations", 2, "--population", 10, "--polish", 0, "--confidence-seeds", 3)
 
@@ -40,7 +40,7 @@ def test_the_default_is_the_extended_grammar_with_verdict_and_report(cli, paper_
     assert saved["verdict"] == record["verdict"] and saved["fidelity"] == record["fidelity"]
     for name in ("report.html", "controller.xml", "tree.dot", "observation.npz"):
         assert (out / name).exists(), name
-    assert {p.stem for p in out.glob("*.png")} == set(FIGURES)
+    assert {p.stem for p in out.glob("*.png")} == set(EXTENDED_FIGURES)
     page = (out / "report.html").read_text()
     assert "<h2>Fit against complexity</h2>" in page and "In the paper's grammar" in page
     assert "windows of 3 ticks" in page and "<td>persistence</td>" in page

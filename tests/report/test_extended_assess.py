@@ -122,3 +122,22 @@ def test_paper_trees_move_alike_by_their_leaf_vectors():
     assert signature(parse_node("sequence(NE, R)")) != signature(parse_node("NE"))
     a, b = parse_node("fallback(alone[1], A)"), parse_node("fallback(alone[2], A)")
     assert signature(a) != signature(b) and signature(a) == signature(canonical(a))
+
+
+def test_the_report_of_an_extended_extraction(noisy):
+    from swarmrules.report.html import EXTENDED_FIGURES, render_figures, render_html
+
+    obs, result, judged = noisy
+    record = result.to_dict() | judged.confidence.to_dict()
+    record |= {"input": "obs.npz", "true_tree": obs.tree, "paper_tree": None, "versions": {}}
+    pngs = render_figures(judged, record)  # the true tree is an extended one: drawn too
+    assert set(pngs) == set(EXTENDED_FIGURES)
+    assert all(png.startswith(b"\x89PNG") for png in pngs.values())
+    page = render_html(judged, record, pngs)
+    assert "Not a tree of the paper's grammar" in page
+    assert f"<code>{result.best.text}</code> ({result.best_fitness:.4f};" in page
+    assert page.count("<h2>Fit against complexity</h2>") == 1
+    for row in record["fit_by_size"]:
+        assert f"<code>{row['tree']}</code>" in page
+    for c in record["channels"]:
+        assert f"<td>{c}</td>" in page  # every chosen channel in the fidelity table

@@ -34,7 +34,7 @@ from swarmrules.observation import atomic_write, detect_format, locked_folder, w
 from swarmrules.observation.formats import WORLD_NUMBERS, npz_shape
 from swarmrules.report import assess, write_report
 from swarmrules.report.extended import assess_extended
-from swarmrules.report.html import FIGURES
+from swarmrules.report.html import EXTENDED_FIGURES
 from swarmrules.search.extended import extract_extended, parse_library
 from swarmrules.search.extract import first_batch
 from swarmrules.search.gp import GPConfig
@@ -157,7 +157,7 @@ def search_config(args: argparse.Namespace, *, video: bool = False) -> SearchCon
 
 OUTPUT_FILES = ("result.json", "observation.npz", "tracked.npz", "report.html")
 OUTPUT_FILES += ("controller.xml", "tree.dot")  # the extended grammar
-OUTPUT_FILES += tuple(f"{name}.png" for name in FIGURES)
+OUTPUT_FILES += tuple(f"{name}.png" for name in EXTENDED_FIGURES)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -23,15 +23,23 @@ from swarmrules.trees import parse_tree
 from swarmrules.trees.extended import parse_node
 from swarmrules.world.record import world_rows
 
-__all__ = ["FIGURES", "animation_data", "render_figures", "render_html", "write_report"]
+__all__ = [
+    "EXTENDED_FIGURES",
+    "FIGURES",
+    "animation_data",
+    "render_figures",
+    "render_html",
+    "write_report",
+]
 
-FIGURES = ("tree", "snapshots", "learning_curve", "metrics", "alternatives", "fit_by_size")
+FIGURES = ("tree", "snapshots", "learning_curve", "metrics", "alternatives")
+EXTENDED_FIGURES = FIGURES + ("fit_by_size",)  # the extended grammar's report
 FPS = 10  # animation frames per second of the page
 
 
 def render_figures(assessment: Assessment, record: dict) -> dict[str, bytes]:
-    """PNG bytes of every figure, by name (FIGURES; ``fit_by_size`` for the extended
-    grammar only)."""
+    """PNG bytes of every figure, by name (FIGURES, or EXTENDED_FIGURES for the
+    extended grammar)."""
     a, sim = assessment, assessment.sim
     extended = record.get("grammar") == "extended"
     true = record.get("true_tree")
@@ -230,7 +238,7 @@ def _windows_note(record: dict) -> str:
 
 
 def _fit_by_size(record: dict, fig: dict) -> str:
-    if "fit_by_size" not in fig:
+    if record.get("grammar") != "extended":
         return ""
     rows = "".join(
         f'<tr><td class="num">{r["complexity"]}</td><td class="num">{r["fitness"]:.4f}</td>'
