@@ -53,7 +53,7 @@ def test_one_vocabulary_with_the_paper_grammar(cli, paper_swarm):
     code, stdout, err = cli("extract", paper_swarm, "--json", *QUICK, "--grammar", "paper")
     assert code == 0, err
     paper = json.loads(stdout)
-    assert paper["grammar"] == "paper"
+    assert paper["grammar"] == "paper" and paper["paper_tree"] == paper["tree"]
     assert set(paper) - set(extended) == {"cache_hits"}
     assert set(paper["alternatives"][0]) <= set(extended["alternatives"][0])
     assert set(paper["fidelity"]) == set(extended["fidelity"])

@@ -269,6 +269,7 @@ def _run_paper(args, search: SearchConfig, traj, given):
         warn(w)
     judged = _verdict_bar(args, assess, result, obs)
     record = {"grammar": "paper"} | result.to_dict(top=args.top)
+    record["paper_tree"] = record["tree"]  # as the extended grammar's record says it
     record["timings"] = {"infer_world": found.infer_seconds, "total": result.seconds}
     return record, judged, found.world
 
