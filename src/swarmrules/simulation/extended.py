@@ -408,13 +408,19 @@ def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None):
 
 
 def encode_node_batch(trees: list[Node]) -> tuple[np.ndarray, np.ndarray]:
-    """The trees, as given, as (batch, nodes, 5) rows and their sizes."""
-    rows = [encode_nodes(t) for t in trees]
+    """The trees, as given, as (batch, nodes, 5) rows and their sizes. A tree object
+    repeated in the batch (the search's windows and replicates) is encoded once."""
+    first: dict[int, int] = {}
+    for t in trees:
+        first.setdefault(id(t), len(first))
+    rows = [encode_nodes(t) for t in {id(t): t for t in trees}.values()]
     width = max((len(r) for r in rows), default=1)
-    out = np.zeros((len(rows), width, 5))
+    unique = np.zeros((len(rows), width, 5))
     for b, r in enumerate(rows):
-        out[b, : len(r)] = r
-    return out, np.array([len(r) for r in rows], dtype=np.int64)
+        unique[b, : len(r)] = r
+    index = np.array([first[id(t)] for t in trees], dtype=np.int64)
+    sizes = np.array([len(r) for r in rows], dtype=np.int64)
+    return unique[index], sizes[index]
 
 
 def simulate_nodes(
@@ -436,7 +442,7 @@ def simulate_nodes(
     batch, agents = initial.shape[0], initial.shape[1]
     if len(trees) != batch or heading0.shape != (batch, agents, 2) or headings.shape[0] != batch:
         raise InputError("need one tree, start, initial headings and heading stream per row")
-    if any(t.depth >= _MAX_DEPTH for t in trees):
+    if any(t.depth >= _MAX_DEPTH for t in {id(t): t for t in trees}.values()):
         raise InputError(f"trees deeper than {_MAX_DEPTH - 1} levels cannot be simulated")
     nodes, sizes = encode_node_batch(trees)
     out = np.empty((batch, headings.shape[1] + 1, agents, 2))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -92,14 +93,15 @@ MODIFIERS = ("stop", "limit_turn")
 
 @dataclass(frozen=True)
 class Node:
-    """kind: SEQ, FB, ACT or COND; name: the leaf's name ('' for composites)."""
+    """kind: SEQ, FB, ACT or COND; name: the leaf's name ('' for composites). Derived
+    values (text, size, depth, canonical form) are computed once per node object."""
 
     kind: int
     name: str = ""
     params: tuple[float, ...] = ()
     children: tuple[Node, ...] = ()
 
-    @property
+    @cached_property
     def text(self) -> str:
         if self.kind in (SEQ, FB):
             word = "sequence" if self.kind == SEQ else "fallback"
@@ -108,22 +110,22 @@ class Node:
             return self.name
         return f"{self.name}[{','.join(_number(p) for p in self.params)}]"
 
-    @property
+    @cached_property
     def size(self) -> int:
         """Nodes in the tree, composites included."""
         return 1 + sum(c.size for c in self.children)
 
-    @property
+    @cached_property
     def depth(self) -> int:
         """0 for a leaf; a Sequence of leaves has depth 1."""
         return 1 + max((c.depth for c in self.children), default=-1)
 
-    @property
+    @cached_property
     def canonical(self) -> str:
         """The canonical text (``canonical``): the cache key of the search."""
         return canonical(self).text
 
-    @property
+    @cached_property
     def stochastic(self) -> bool:
         return self.name == "random" or any(c.stochastic for c in self.children)
 
@@ -349,6 +351,15 @@ def _sequence_children(kids: list[Node]) -> list[Node]:
 
 
 def canonical(node: Node) -> Node:
+    """``_canonical(node)``, kept on the node: the search asks for it again and again."""
+    form = node.__dict__.get("_form")
+    if form is None:
+        form = _canonical(node)
+        node.__dict__["_form"] = form  # a cache beside the frozen fields
+    return form
+
+
+def _canonical(node: Node) -> Node:
     """A minimal equivalent form: nested composites of one kind flattened, one-child
     composites replaced by their child, unreachable children dropped, the always-running
     runs of a Sequence sorted with cancelling pairs removed, repeated tests dropped. The
