@@ -53,9 +53,10 @@ def planted(seed: int, cfg: SimConfig):
     return tree, init, h0, heads
 
 
-def same_motion(a, b, init, h0, heads, cfg, extra: int = 3) -> bool:
-    """Bit-identical trajectories from the target's own start and streams, and from
-    ``extra`` more random ones."""
+def same_motion(a, b, init, h0, heads, cfg, extra: int = 3) -> tuple[bool, bool]:
+    """Whether ``a`` and ``b`` move bit for bit alike (1) from the target's own start and
+    streams, i.e. they would have produced the very observation, and (2) also from
+    ``extra`` more random starts and streams (fixed seed)."""
     rng = np.random.default_rng(99)
     starts = [(init, h0, heads)] + [
         (
@@ -65,11 +66,11 @@ def same_motion(a, b, init, h0, heads, cfg, extra: int = 3) -> bool:
         )
         for _ in range(extra)
     ]
+    same = []
     for i, h, s in starts:
         pos = simulate_nodes([a, b], np.stack([i, i]), np.stack([h, h]), np.stack([s, s]), cfg)
-        if not np.array_equal(pos[0], pos[1]):
-            return False
-    return True
+        same.append(bool(np.array_equal(pos[0], pos[1])))
+    return same[0], all(same)
 
 
 def node_types(tree) -> set[str]:
@@ -88,45 +89,66 @@ def paper_planted(seed: int, cfg: SimConfig):
     return canonical(from_paper(tree)), init, np.zeros((cfg.agents, 2)), heads
 
 
+def gp_config(args) -> GPConfig:
+    given = {"population": args.population, "generations": args.generations}
+    return GPConfig(**{k: v for k, v in given.items() if v is not None})
+
+
 def run_targets(args) -> int:
     cfg = SimConfig(agents=args.agents, ticks=args.ticks)
     make = paper_planted if args.paper else planted
-    gp = GPConfig(population=args.population, generations=args.generations)
+    gp = gp_config(args)
     found = 0
     holding: Counter = Counter()
     recovered: Counter = Counter()
     seconds = []
     lines = []
-    for k in range(args.targets):
-        tree, init, h0, heads = make(k, cfg)
+    observed_only = 0
+    cpu = []
+    polish = {} if args.polish is None else {"polish": args.polish}
+    chosen = [int(k) for k in args.only.split(",")] if args.only else range(args.targets)
+    for k in chosen:
+        tree, *start = make(k, cfg)
+        init, h0, heads = start
         pos = simulate_nodes([tree], init[None], h0[None], heads[None], cfg)[0]
         obs = Trajectory(positions=pos, dt=1.0, arena=cfg.arena)
-        t0 = time.perf_counter()
-        res = extract_extended(obs, SearchConfig(seed=args.seed), cfg, gp, polish=args.polish)
+        t0, c0 = time.perf_counter(), time.process_time()
+        res = extract_extended(obs, SearchConfig(seed=args.seed), cfg, gp, **polish)
         seconds.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
         same_form = canonical(res.tree).text == tree.text
-        ok = same_form or same_motion(res.tree, tree, init, h0, heads, cfg)
-        found += ok
+        here, fresh = (True, True) if same_form else same_motion(res.tree, tree, *start, cfg)
+        found += fresh
+        observed_only += here and not fresh
         for kind in node_types(tree):
             holding[kind] += 1
-            recovered[kind] += ok
+            recovered[kind] += fresh
         line = {
             "target": k,
             "tree": tree.text,
             "found": res.tree.text,
-            "recovered": bool(ok),
+            "recovered": fresh,
             "same_form": bool(same_form),
+            "same_on_observation": here,
             "fitness": res.fitness,
+            "best": res.best.text,
+            "best_fitness": res.best_fitness,
             "seed_noise": res.noise,
             "seconds": seconds[-1],
+            "cpu_seconds": cpu[-1],
         }
         print(json.dumps(line), flush=True)
         lines.append(json.dumps(line) + "\n")
         if args.output:
             with open(args.output, "w") as out:
                 out.writelines(lines)
-    print(f"\nrecovered {found}/{args.targets} ({100 * found / args.targets:.0f}%)")
+    n = len(chosen)
+    print(f"\nrecovered {found}/{n} ({100 * found / n:.0f}%): the same canonical form, or")
+    print("  bit-identical motion from the target's start and streams and 3 fresh ones")
+    print(f"  {observed_only} more move bit for bit as the target on the observation only")
+    print(f"  (the data cannot tell them apart): {found + observed_only}/{n}")
     print(f"seconds per extraction: median {np.median(seconds):.1f}, max {max(seconds):.1f}")
+    print(f"CPU seconds (user + sys, all threads): median {np.median(cpu):.1f}, max {max(cpu):.1f}")
     print("\nnode type              targets  recovered")
     for kind in [*EXT_ACTIONS, *CONDITIONS, "fallback"]:
         if holding[kind]:
@@ -196,7 +218,7 @@ def run_peer(args) -> int:
     t0 = time.perf_counter()
     paper = extract(obs, SearchConfig(seed=0), cfg)
     t1 = time.perf_counter()
-    gp = GPConfig(population=args.population, generations=args.generations)
+    gp = gp_config(args)
     ext = extract_extended(obs, SearchConfig(seed=0), cfg, gp)
     t2 = time.perf_counter()
     paper_ext = extract_extended(obs, SearchConfig(seed=0), cfg, gp, paper_only=True)
@@ -210,12 +232,15 @@ def run_peer(args) -> int:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--targets", type=int, default=50)
+    p.add_argument("--only", help="comma list of target numbers (instead of --targets)")
     p.add_argument("--agents", type=int, default=20)
     p.add_argument("--ticks", type=int, default=100)
-    p.add_argument("--population", type=int, default=60)
-    p.add_argument("--generations", type=int, default=25)
+    p.add_argument("--population", type=int, help="default: GPConfig's")
+    p.add_argument("--generations", type=int, help="default: GPConfig's")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--polish", type=int, default=3, help="steepest-descent starts (0: none)")
+    p.add_argument(
+        "--polish", type=int, help="steepest-descent starts (0: none; default: the search's)"
+    )
     p.add_argument("--peer", choices=("vicsek", "boids"))
     p.add_argument(
         "--paper", action="store_true", help="3-leaf paper targets instead of extended ones"

@@ -6,7 +6,14 @@ import pytest
 
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.observation import Trajectory
-from swarmrules.search.extended import complexity, extract_extended, parsimonious
+from swarmrules.search.extended import (
+    candidates,
+    choose,
+    complexity,
+    extract_extended,
+    parsimonious,
+    small_seeds,
+)
 from swarmrules.search.gp import GPConfig, mutate_node, neighbours, replace_at, subtree_crossover
 from swarmrules.simulation import random_initial_positions, simulate_trees
 from swarmrules.trees import parse_tree
@@ -71,3 +78,44 @@ def test_a_paper_swarm_gets_its_paper_tree(paper_swarm):
     assert again.ranking == res.ranking  # deterministic given the seed
     d = res.to_dict()
     assert d["grammar"] == "extended" and d["fit_by_size"][0]["complexity"] >= 2
+
+
+def test_small_seeds_are_every_sequence_of_one_or_two_actions():
+    seeds = small_seeds(("north_east", "alignment"))  # 1 + 3 leaves
+    assert len(seeds) == 4 + 10  # four singles, every multiset of two
+    texts = {canonical(t).text for t in seeds}
+    assert len(texts) == 14
+    assert "sequence(alignment[1], alignment[4])" in texts
+    assert "sequence(alignment[2], north_east)" in texts
+
+
+def test_the_answer_is_chosen_on_fresh_seeds():
+    ranking = [
+        (parse_node("sequence(cohesion[4], NE, R)"), 1.2),  # lucky on the search's seeds
+        (parse_node("sequence(NE, R)"), 1.5),
+        (parse_node("sequence(NE)"), 3.0),
+    ]
+    fresh = np.array([[1.9, 1.6, 3.0], [2.1, 1.4, 3.0], [1.8, 1.5, 3.0], [2.2, 1.7, 3.0]])
+    ref, answer, noise = choose(ranking, fresh)
+    # the reference is the lowest fresh mean (1.55), not the search's best (2.0)
+    assert ref == 1 and answer == 1
+    assert noise == pytest.approx(np.std([1.6, 1.4, 1.5, 1.7], ddof=1))
+    # a simpler tree within two noises of the reference's mean is preferred
+    fresh[:, 2] = [1.6, 1.7, 1.8, 1.7]
+    assert choose(ranking, fresh)[1] == 2
+    fresh[:, 2] = [1.9, 1.9, 1.9, 1.9]  # 1.9 > 1.55 + 2 x 0.129
+    assert choose(ranking, fresh)[1] == 1
+
+
+def test_candidates_hold_the_best_of_each_smaller_complexity():
+    ranking = [
+        (parse_node("sequence(cohesion[4], NE, R)"), 1.0),  # complexity 5
+        (parse_node("sequence(A, NE, R)"), 1.1),  # 4
+        (parse_node("sequence(alignment[2], NE)"), 1.2),  # 4
+        (parse_node("sequence(NE, R)"), 1.3),  # 3
+        (parse_node("sequence(A, C, NE, R, D)"), 1.4),  # 6: not below the best's
+        (parse_node("sequence(NE)"), 3.0),  # 2
+    ]
+    assert candidates(ranking, top=1) == [0, 1, 3, 5]
+    assert candidates(ranking, top=2) == [0, 1, 3, 5]
+    assert candidates(ranking, top=5) == [0, 1, 2, 3, 4, 5]

@@ -21,12 +21,12 @@ from swarmrules.metrics.motion import check_channels, measure
 from swarmrules.observation import Trajectory
 from swarmrules.search.evaluator import Evaluator
 from swarmrules.search.extract import _streams, candidate_config, prepare_observation
-from swarmrules.search.gp import GeneticProgram, GPConfig, local_search
+from swarmrules.search.gp import GeneticProgram, GPConfig, leaf_options, local_search
 from swarmrules.search.memory import check_extraction
 from swarmrules.simulation import draw_headings, random_initial_positions
 from swarmrules.simulation.extended import simulate_nodes, step_headings, unit_headings
 from swarmrules.trees import ACTIONS
-from swarmrules.trees.extended import Node, canonical, from_paper, parse_node
+from swarmrules.trees.extended import Node, canonical, from_paper, parse_node, sequence
 from swarmrules.trees.tree import Tree
 
 __all__ = [
@@ -35,11 +35,15 @@ __all__ = [
     "extract_extended",
     "extended_start",
     "paper_seeds",
+    "small_seeds",
     "parsimonious",
+    "choose",
+    "fresh_scores",
 ]
 
 NOISE_SETS = 4  # fresh seed sets that measure the best tree's seed noise
 NOISE_WIDTH = 2.0  # "within seed noise": at most this many standard deviations worse
+RESCORED = 10  # best trees re-scored on fresh seed sets before the answer is chosen
 WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
 
 
@@ -160,6 +164,15 @@ def paper_seeds(actions: Sequence[str], leaves: int) -> list[Node]:
     return out
 
 
+def small_seeds(actions: Sequence[str]) -> list[Node]:
+    """Every Sequence of one or two of the library's actions, every parameter value
+    included (a run of actions is a multiset in canonical form): the short trees a GP
+    population of random trees often misses."""
+    leaves = leaf_options(tuple(actions))
+    pairs = itertools.combinations_with_replacement(leaves, 2)
+    return [sequence(a) for a in leaves] + [sequence(a, b) for a, b in pairs]
+
+
 def extended_start(obs: Trajectory, frame: int, rng: np.random.Generator, runs: int, sim):
     """The observed state at ``frame`` >= 1: positions, and each agent's heading the
     direction of its last step (long enough to set one) up to it, computed as the
@@ -268,19 +281,59 @@ def _by_size(ranking: list[tuple[Node, float]]) -> list[dict]:
     return [{"complexity": c, "fitness": f, "tree": txt} for c, (f, txt) in sorted(best.items())]
 
 
-def seed_noise(obs, search, sim, channels, tree: Node, norm: Normaliser, window=None) -> float:
-    """Standard deviation of ``tree``'s score over ``NOISE_SETS`` fresh seed sets (new
-    heading streams, draws of unknown headings and start noise), with the search's
-    normaliser; 0 for a tree whose runs nothing random changes."""
-    scores = []
+def fresh_scores(obs, search, sim, channels, trees, scores, norm, window=None) -> np.ndarray:
+    """The trees' scores on ``NOISE_SETS`` fresh seed sets (new heading streams, draws of
+    unknown headings and start noise) with the search's normaliser: (NOISE_SETS, trees).
+    A tree whose runs nothing random changes keeps its search score ``scores``."""
+    out = np.tile(np.asarray(scores, dtype=float), (NOISE_SETS, 1))
     for k in range(NOISE_SETS):
         rngs = _streams(search.seed + 1 + k, search.replicates)
         ev = build_ext_evaluator(obs, search, sim, rngs, channels, window)
-        if ev.replicates(tree) == 1 and len(ev.heading0) == 1 and k == 0:
-            return 0.0
         ev.norm = norm
-        scores.append(float(ev([tree])[0]))
-    return float(np.std(scores, ddof=1))
+        moving = [i for i, t in enumerate(trees) if ev.replicates(t) > 1 or len(ev.heading0) > 1]
+        if not moving:
+            break
+        out[k, moving] = ev([trees[i] for i in moving])
+    return out
+
+
+def seed_noise(obs, search, sim, channels, tree: Node, norm: Normaliser, window=None) -> float:
+    """Standard deviation of ``tree``'s score over ``NOISE_SETS`` fresh seed sets; 0 for a
+    tree whose runs nothing random changes."""
+    fresh = fresh_scores(obs, search, sim, channels, [tree], [0.0], norm, window)[:, 0]
+    return float(np.std(fresh, ddof=1))
+
+
+def candidates(ranking: list[tuple[Node, float]], top: int = RESCORED) -> list[int]:
+    """Indices into ``ranking`` of the trees the answer is chosen from: the ``top`` best,
+    and the best tree of each complexity below the best's."""
+    chosen = list(range(min(top, len(ranking))))
+    limit = complexity(ranking[0][0])
+    seen: set[int] = set()
+    for i, (t, _) in enumerate(ranking):
+        c = complexity(t)
+        if c < limit and c not in seen:
+            seen.add(c)
+            if i not in chosen:
+                chosen.append(i)
+    return chosen
+
+
+def choose(ranking, fresh: np.ndarray) -> tuple[int, int, float]:
+    """(reference, answer, noise): the reference is the candidate whose mean fresh score
+    is lowest (fresh seeds, so free of the search's winner's curse), the noise the
+    standard deviation of its fresh scores, the answer the simplest candidate (then the
+    better mean) whose mean lies within ``NOISE_WIDTH`` noises of the reference's.
+    ``ranking``: the candidates, (tree, search score); fresh (sets, candidates)."""
+    mean = fresh.mean(axis=0)
+    ref = int(np.argmin(mean))
+    noise = float(np.std(fresh[:, ref], ddof=1))
+    fits = [
+        (complexity(t), mean[i], i)
+        for i, (t, _) in enumerate(ranking)
+        if mean[i] <= mean[ref] + NOISE_WIDTH * noise
+    ]
+    return ref, min(fits)[2], noise
 
 
 def extract_extended(
@@ -308,6 +361,7 @@ def extract_extended(
     rngs = _streams(search.seed, search.replicates)
     evaluator = build_ext_evaluator(obs, search, sim, rngs, channels, window)
     seeds = paper_seeds(gp.actions, paper_leaves)
+    seeds += [] if paper_only else small_seeds(gp.actions)
     program = GeneticProgram(gp, rngs[0])
     first = seeds + ([] if paper_only else program.ask())
     scores = evaluator(first)  # the first batch fixes the normaliser
@@ -329,8 +383,13 @@ def extract_extended(
         local_search(evaluator, tree0, f0, gp)
     ranking = evaluator.ranking()
     best, best_f = ranking[0]
-    noise = seed_noise(obs, search, sim, channels, best, evaluator.norm, window)
-    tree, fit = parsimonious(ranking, NOISE_WIDTH * noise)
+    pool = [ranking[i] for i in candidates(ranking)]
+    fresh = fresh_scores(
+        obs, search, sim, channels, [t for t, _ in pool], [f for _, f in pool], evaluator.norm,
+        window,
+    )  # fmt: skip
+    _, answer, noise = choose(pool, fresh)
+    tree, fit = pool[answer]
     return ExtendedResult(
         tree=tree,
         fitness=fit,

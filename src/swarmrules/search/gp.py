@@ -227,7 +227,8 @@ def leaf_options(names: tuple[str, ...]) -> list[Node]:
 
 def neighbours(node: Node, cfg: GPConfig) -> list[Node]:
     """Trees one edit away, within the limits: a leaf replaced by any leaf of its type, a
-    composite flipped, a child removed, or a leaf appended to a composite."""
+    composite flipped, a child removed, an action appended to a composite, or a condition
+    inserted anywhere in one (a condition guards what follows it)."""
     actions = leaf_options(cfg.actions)
     conditions = leaf_options(cfg.conditions)
     out = []
@@ -244,8 +245,12 @@ def neighbours(node: Node, cfg: GPConfig) -> list[Node]:
             if len(target.children) > 1:
                 kids = target.children[:k] + target.children[k + 1 :]
                 out.append(replace_at(node, i, Node(target.kind, children=kids)))
-        for new in actions + conditions:
-            out.append(replace_at(node, i, Node(target.kind, children=target.children + (new,))))
+        kids = target.children
+        for new in actions:
+            out.append(replace_at(node, i, Node(target.kind, children=kids + (new,))))
+        for k, new in itertools.product(range(len(kids) + 1), conditions):
+            grown = kids[:k] + (new,) + kids[k:]
+            out.append(replace_at(node, i, Node(target.kind, children=grown)))
     return [t for t in out if _fits(t, cfg)]
 
 
