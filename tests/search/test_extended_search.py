@@ -12,10 +12,12 @@ from swarmrules.search.extended import (
     complexity,
     extract_extended,
     parsimonious,
+    polish_starts,
     small_seeds,
 )
 from swarmrules.search.gp import GPConfig, mutate_node, neighbours, replace_at, subtree_crossover
 from swarmrules.simulation import random_initial_positions, simulate_trees
+from swarmrules.simulation.extended import simulate_nodes, unit_headings
 from swarmrules.trees import parse_tree
 from swarmrules.trees.extended import canonical, parse_node, random_node
 
@@ -119,3 +121,26 @@ def test_candidates_hold_the_best_of_each_smaller_complexity():
     assert candidates(ranking, top=1) == [0, 1, 3, 5]
     assert candidates(ranking, top=2) == [0, 1, 3, 5]
     assert candidates(ranking, top=5) == [0, 1, 2, 3, 4, 5]
+
+
+def test_a_guarded_action_is_recovered_by_a_small_search():
+    # `sequence(alone[2], north_east)` is one edit (a condition inserted first) from the
+    # best one-action tree, where the polish starts
+    cfg = SimConfig(ticks=30, agents=12)
+    init = random_initial_positions(3, 12, cfg)
+    target = parse_node("sequence(alone[2], north_east)")
+    h0 = unit_headings(np.random.default_rng(1).random(12) * 2 * np.pi)
+    pos = simulate_nodes([target], init[None], h0[None], np.zeros((1, 30, 12)), cfg)[0]
+    obs = Trajectory(positions=pos, dt=1.0, arena=(8.0, 8.0))
+    gp = GPConfig(population=12, generations=2)
+    res = extract_extended(obs, SearchConfig(seed=0), cfg, gp, polish=1)
+    assert res.fitness == 0.0
+    found = simulate_nodes([res.tree], init[None], h0[None], np.zeros((1, 30, 12)), cfg)[0]
+    assert np.array_equal(found, pos)  # the same motion bit for bit
+    starts = [t.text for t, _ in polish_starts(res.ranking, 1)]
+    best_short = {}
+    for t, _ in res.ranking:
+        best_short.setdefault(complexity(t), t.text)
+    assert starts[0] == res.ranking[0][0].text and len(starts) == len(set(starts))
+    assert {best_short[c] for c in best_short if c <= 4} <= set(starts)
+    assert polish_starts(res.ranking, 0) == []

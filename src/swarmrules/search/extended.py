@@ -43,6 +43,7 @@ __all__ = [
 
 NOISE_SETS = 4  # fresh seed sets that measure the best tree's seed noise
 NOISE_WIDTH = 2.0  # "within seed noise": at most this many standard deviations worse
+SMALL = 4  # the polish also starts from the best tree of each complexity up to this
 RESCORED = 10  # best trees re-scored on fresh seed sets before the answer is chosen
 WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
 
@@ -281,6 +282,23 @@ def _by_size(ranking: list[tuple[Node, float]]) -> list[dict]:
     return [{"complexity": c, "fitness": f, "tree": txt} for c, (f, txt) in sorted(best.items())]
 
 
+def polish_starts(ranking: list[tuple[Node, float]], polish: int) -> list[tuple[Node, float]]:
+    """Where the steepest descent starts: the ``polish`` best trees, the ``polish`` best
+    without `random` (the energy score credits a noisy tree's spread, so near a
+    deterministic truth the best-ranked trees are often noisy ones), and the best tree of
+    each complexity up to ``SMALL`` (a short truth is often one edit from the best short
+    tree, e.g. an action that a condition guards). None when ``polish`` is 0."""
+    if polish <= 0:
+        return []
+    plain = [(t, f) for t, f in ranking if not t.stochastic]
+    small: dict[int, tuple[Node, float]] = {}
+    for t, f in ranking:
+        small.setdefault(complexity(t), (t, f))
+    shorts = [small[c] for c in sorted(small) if c <= SMALL]
+    starts = {t.text: (t, f) for t, f in ranking[:polish] + plain[:polish] + shorts}
+    return list(starts.values())
+
+
 def fresh_scores(obs, search, sim, channels, trees, scores, norm, window=None) -> np.ndarray:
     """The trees' scores on ``NOISE_SETS`` fresh seed sets (new heading streams, draws of
     unknown headings and start noise) with the search's normaliser: (NOISE_SETS, trees).
@@ -374,12 +392,7 @@ def extract_extended(
         if progress:
             progress(program.generation, gp.generations, program.history[-1]["best"])
     polish = 0 if paper_only else polish
-    # polish: steepest descent from the best few trees, and from the best few without
-    # `random` (the energy score credits a noisy tree's spread, so near a deterministic
-    # truth the best-ranked trees are often noisy ones)
-    ranked = evaluator.ranking()
-    plain = [(t, f) for t, f in ranked if not t.stochastic]
-    for tree0, f0 in ranked[:polish] + plain[:polish]:
+    for tree0, f0 in polish_starts(evaluator.ranking(), polish):
         local_search(evaluator, tree0, f0, gp)
     ranking = evaluator.ranking()
     best, best_f = ranking[0]
