@@ -144,3 +144,21 @@ def test_a_guarded_action_is_recovered_by_a_small_search():
     assert starts[0] == res.ranking[0][0].text and len(starts) == len(set(starts))
     assert {best_short[c] for c in best_short if c <= 4} <= set(starts)
     assert polish_starts(res.ranking, 0) == []
+    again = extract_extended(obs, SearchConfig(seed=0), cfg, gp, polish=1)
+    assert (again.tree, again.noise, again.ranking) == (res.tree, res.noise, res.ranking)
+
+
+def test_a_random_target_is_chosen_on_fresh_seeds():
+    # `sequence(random)` is the answer though a bigger noisy tree scores better on the
+    # search's seeds; the answer and its noise come from 4 fresh seed sets
+    cfg = SimConfig(ticks=30, agents=12)
+    init = random_initial_positions(5, 12, cfg)
+    pos = simulate_trees([parse_tree("R")], init[None], [7], cfg)[0]
+    obs = Trajectory(positions=pos, dt=1.0, arena=(8.0, 8.0))
+    gp = GPConfig(population=12, generations=2)
+    res = extract_extended(obs, SearchConfig(seed=0), cfg, gp, polish=0)
+    assert res.tree.text == "sequence(random)" and res.noise > 0.0
+    again = extract_extended(obs, SearchConfig(seed=0), cfg, gp, polish=0)
+    assert (again.tree, again.noise, again.fitness) == (res.tree, res.noise, res.fitness)
+    other = extract_extended(obs, SearchConfig(seed=1), cfg, gp, polish=0)
+    assert other.noise != res.noise  # other seeds, other fresh sets
