@@ -7,6 +7,7 @@ import pytest
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.observation import Trajectory
 from swarmrules.search.extended import (
+    _by_size,
     candidates,
     choose,
     complexity,
@@ -162,3 +163,19 @@ def test_a_random_target_is_chosen_on_fresh_seeds():
     assert (again.tree, again.noise, again.fitness) == (res.tree, res.noise, res.fitness)
     other = extract_extended(obs, SearchConfig(seed=1), cfg, gp, polish=0)
     assert other.noise != res.noise  # other seeds, other fresh sets
+
+
+def test_fit_against_complexity_is_the_best_score_of_each_complexity():
+    ranking = [
+        (parse_node("sequence(cohesion[4], NE, R)"), 1.0),
+        (parse_node("sequence(A, NE, R)"), 1.1),
+        (parse_node("sequence(alignment[2], NE)"), 1.2),
+        (parse_node("sequence(NE, R)"), 1.3),
+        (parse_node("sequence(NE)"), 3.0),
+    ]
+    assert _by_size(ranking) == [
+        {"complexity": 2, "fitness": 3.0, "tree": "sequence(north_east)"},
+        {"complexity": 3, "fitness": 1.3, "tree": "sequence(north_east, random)"},
+        {"complexity": 4, "fitness": 1.1, "tree": "sequence(aggregation, north_east, random)"},
+        {"complexity": 5, "fitness": 1.0, "tree": "sequence(cohesion[4], north_east, random)"},
+    ]
