@@ -6,9 +6,19 @@ import pytest
 
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.observation import Trajectory
-from swarmrules.search.extended import complexity, extract_extended, parsimonious
+from swarmrules.search.extended import (
+    _by_size,
+    candidates,
+    choose,
+    complexity,
+    extract_extended,
+    parsimonious,
+    polish_starts,
+    small_seeds,
+)
 from swarmrules.search.gp import GPConfig, mutate_node, neighbours, replace_at, subtree_crossover
 from swarmrules.simulation import random_initial_positions, simulate_trees
+from swarmrules.simulation.extended import simulate_nodes, unit_headings
 from swarmrules.trees import parse_tree
 from swarmrules.trees.extended import canonical, parse_node, random_node
 
@@ -71,3 +81,101 @@ def test_a_paper_swarm_gets_its_paper_tree(paper_swarm):
     assert again.ranking == res.ranking  # deterministic given the seed
     d = res.to_dict()
     assert d["grammar"] == "extended" and d["fit_by_size"][0]["complexity"] >= 2
+
+
+def test_small_seeds_are_every_sequence_of_one_or_two_actions():
+    seeds = small_seeds(("north_east", "alignment"))  # 1 + 3 leaves
+    assert len(seeds) == 4 + 10  # four singles, every multiset of two
+    texts = {canonical(t).text for t in seeds}
+    assert len(texts) == 14
+    assert "sequence(alignment[1], alignment[4])" in texts
+    assert "sequence(alignment[2], north_east)" in texts
+
+
+def test_the_answer_is_chosen_on_fresh_seeds():
+    ranking = [
+        (parse_node("sequence(cohesion[4], NE, R)"), 1.2),  # lucky on the search's seeds
+        (parse_node("sequence(NE, R)"), 1.5),
+        (parse_node("sequence(NE)"), 3.0),
+    ]
+    fresh = np.array([[1.9, 1.6, 3.0], [2.1, 1.4, 3.0], [1.8, 1.5, 3.0], [2.2, 1.7, 3.0]])
+    ref, answer, noise = choose(ranking, fresh)
+    # the reference is the lowest fresh mean (1.55), not the search's best (2.0)
+    assert ref == 1 and answer == 1
+    assert noise == pytest.approx(np.std([1.6, 1.4, 1.5, 1.7], ddof=1))
+    # a simpler tree within two noises of the reference's mean is preferred
+    fresh[:, 2] = [1.6, 1.7, 1.8, 1.7]
+    assert choose(ranking, fresh)[1] == 2
+    fresh[:, 2] = [1.9, 1.9, 1.9, 1.9]  # 1.9 > 1.55 + 2 x 0.129
+    assert choose(ranking, fresh)[1] == 1
+
+
+def test_candidates_hold_the_best_of_each_smaller_complexity():
+    ranking = [
+        (parse_node("sequence(cohesion[4], NE, R)"), 1.0),  # complexity 5
+        (parse_node("sequence(A, NE, R)"), 1.1),  # 4
+        (parse_node("sequence(alignment[2], NE)"), 1.2),  # 4
+        (parse_node("sequence(NE, R)"), 1.3),  # 3
+        (parse_node("sequence(A, C, NE, R, D)"), 1.4),  # 6: not below the best's
+        (parse_node("sequence(NE)"), 3.0),  # 2
+    ]
+    assert candidates(ranking, top=1) == [0, 1, 3, 5]
+    assert candidates(ranking, top=2) == [0, 1, 3, 5]
+    assert candidates(ranking, top=5) == [0, 1, 2, 3, 4, 5]
+
+
+def test_a_guarded_action_is_recovered_by_a_small_search():
+    # `sequence(alone[2], north_east)` is one edit (a condition inserted first) from the
+    # best one-action tree, where the polish starts
+    cfg = SimConfig(ticks=30, agents=12)
+    init = random_initial_positions(3, 12, cfg)
+    target = parse_node("sequence(alone[2], north_east)")
+    h0 = unit_headings(np.random.default_rng(1).random(12) * 2 * np.pi)
+    pos = simulate_nodes([target], init[None], h0[None], np.zeros((1, 30, 12)), cfg)[0]
+    obs = Trajectory(positions=pos, dt=1.0, arena=(8.0, 8.0))
+    gp = GPConfig(population=12, generations=2)
+    res = extract_extended(obs, SearchConfig(seed=0), cfg, gp, polish=1)
+    assert res.fitness == 0.0
+    found = simulate_nodes([res.tree], init[None], h0[None], np.zeros((1, 30, 12)), cfg)[0]
+    assert np.array_equal(found, pos)  # the same motion bit for bit
+    starts = [t.text for t, _ in polish_starts(res.ranking, 1)]
+    best_short = {}
+    for t, _ in res.ranking:
+        best_short.setdefault(complexity(t), t.text)
+    assert starts[0] == res.ranking[0][0].text and len(starts) == len(set(starts))
+    assert {best_short[c] for c in best_short if c <= 4} <= set(starts)
+    assert polish_starts(res.ranking, 0) == []
+    again = extract_extended(obs, SearchConfig(seed=0), cfg, gp, polish=1)
+    assert (again.tree, again.noise, again.ranking) == (res.tree, res.noise, res.ranking)
+
+
+def test_a_random_target_is_chosen_on_fresh_seeds():
+    # `sequence(random)` is the answer though a bigger noisy tree scores better on the
+    # search's seeds; the answer and its noise come from 4 fresh seed sets
+    cfg = SimConfig(ticks=30, agents=12)
+    init = random_initial_positions(5, 12, cfg)
+    pos = simulate_trees([parse_tree("R")], init[None], [7], cfg)[0]
+    obs = Trajectory(positions=pos, dt=1.0, arena=(8.0, 8.0))
+    gp = GPConfig(population=12, generations=2)
+    res = extract_extended(obs, SearchConfig(seed=0), cfg, gp, polish=0)
+    assert res.tree.text == "sequence(random)" and res.noise > 0.0
+    again = extract_extended(obs, SearchConfig(seed=0), cfg, gp, polish=0)
+    assert (again.tree, again.noise, again.fitness) == (res.tree, res.noise, res.fitness)
+    other = extract_extended(obs, SearchConfig(seed=1), cfg, gp, polish=0)
+    assert other.noise != res.noise  # other seeds, other fresh sets
+
+
+def test_fit_against_complexity_is_the_best_score_of_each_complexity():
+    ranking = [
+        (parse_node("sequence(cohesion[4], NE, R)"), 1.0),
+        (parse_node("sequence(A, NE, R)"), 1.1),
+        (parse_node("sequence(alignment[2], NE)"), 1.2),
+        (parse_node("sequence(NE, R)"), 1.3),
+        (parse_node("sequence(NE)"), 3.0),
+    ]
+    assert _by_size(ranking) == [
+        {"complexity": 2, "fitness": 3.0, "tree": "sequence(north_east)"},
+        {"complexity": 3, "fitness": 1.3, "tree": "sequence(north_east, random)"},
+        {"complexity": 4, "fitness": 1.1, "tree": "sequence(aggregation, north_east, random)"},
+        {"complexity": 5, "fitness": 1.0, "tree": "sequence(cohesion[4], north_east, random)"},
+    ]
