@@ -36,3 +36,12 @@ def test_dot_draws_every_node_once_in_tick_order():
     assert dot.count("->") == TREE.size - 1
     assert 'label="?"' in dot and dot.count('label="→"') == 2
     assert 'n_0_0 [label="neighbours_at_least[3,2]", shape=ellipse]' in dot
+
+
+def test_noise_is_a_modifier_with_its_width_port():
+    root = ET.fromstring(to_btcpp_extended(parse_node("sequence(alignment[3], noise[30])")))
+    noise = root.find("BehaviorTree")[0][1]
+    assert noise.tag == "Noise" and noise.get("e") == "30" and noise.get("noise") == "{noise}"
+    model = {el.get("ID"): el for el in root.find("TreeNodesModel")}
+    assert [p.get("name") for p in model["Noise"]] == ["e", "noise"]
+    assert "steps" in model["Alignment"].find("input_port").text

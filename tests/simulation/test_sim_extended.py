@@ -118,3 +118,32 @@ def test_misaligned_and_cohesion():
     assert coh[0, 1, 1] == pytest.approx([3.0, 2.0])
     assert coh[0, 1, 0] == pytest.approx([2.5, 2.0])
     assert np.array_equal(coh[0, 1, 2], [7.0, 7.0])  # nobody within 2: stays
+
+
+def test_noise_turns_the_direction_by_its_share_of_the_width():
+    # keep_heading east, noise[60]: the random stream's h in [0, 2 pi) turns the motion by
+    # (h / 2 pi - 1/2) x 60 degrees, i.e. uniformly within [-30, 30) degrees
+    tree = [parse_node("sequence(keep_heading, noise[60])")]
+    init = np.array([[[2.0, 2.0], [5.0, 5.0], [2.0, 6.0]]])
+    heads = np.array([[[0.0, math.pi, 1.5 * math.pi]]])
+    out = simulate_nodes(tree, init, unit_headings(np.zeros((1, 3))), heads, CFG)
+    for agent, turn in enumerate((-30.0, 0.0, 15.0)):
+        a = math.radians(turn)
+        expected = init[0, agent] + [math.cos(a), math.sin(a)]
+        assert out[0, 1, agent] == pytest.approx(expected, abs=1e-12)
+    # the widest noise executed wins; a second copy changes nothing
+    twice = parse_node("sequence(keep_heading, noise[15], noise[60], noise[60])")
+    again = simulate_nodes([twice], init, unit_headings(np.zeros((1, 3))), heads, CFG)
+    assert np.array_equal(again, out)
+    assert parse_node("sequence(north_east, noise[15])").stochastic
+
+
+def test_distances_count_steps_of_speed_times_tick():
+    # the neighbour 1.5 m away is within alignment[2] at 1 m per tick (2 m) but not at
+    # 0.5 m per tick (1 m): then agent 0 keeps its own heading
+    init = [[2.0, 2.0], [3.5, 2.0]]
+    fast = run(["alignment[2]"], init, [math.pi / 2, 0.0], 1)
+    slow = run(["alignment[2]"], init, [math.pi / 2, 0.0], 1, config=SimConfig(speed=0.5))
+    s = math.sqrt(0.5)
+    assert fast[0, 1, 0] == pytest.approx([2 + s, 2 + s])
+    assert slow[0, 1, 0] == pytest.approx([2.0, 2.5])

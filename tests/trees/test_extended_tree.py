@@ -33,7 +33,7 @@ def test_text_round_trip_and_paper_form():
 @pytest.mark.parametrize(
     "text, error",
     [
-        ("sequence(alignment[3])", "not one of"),
+        ("sequence(alignment[5])", "not one of"),
         ("sequence(alignment)", "takes 1 parameter"),
         ("sequence(flying)", "unknown node"),
         ("sequence(alone[1]", "expected '\\)'"),

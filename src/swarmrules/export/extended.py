@@ -2,13 +2,15 @@
 condition nodes and their parameter ports, and Graphviz dot.
 
 XML: composites are the built-in ``<Sequence>`` and ``<Fallback>``; each leaf is a
-custom node named by its CamelCase ID, its parameters as input ports (``d`` in model
-units, ``k``, angles ``a`` / ``t`` in degrees), and declared in ``<TreeNodesModel>``
+custom node named by its CamelCase ID, its parameters as input ports (``d`` in steps,
+the distance moved in one tick; ``k``; angles ``a`` / ``t`` / ``e`` in degrees), and
+declared in ``<TreeNodesModel>``
 (``<Condition>`` or ``<Action>``, with every port typed and documented). Vector actions
 add their unit vector to ``{desired}`` as in the paper export; ``Stop`` sets ``{stop}``;
-``LimitTurn`` lowers ``{max_turn}``. The host resets the three before each tick, then
-moves a full step along ``desired`` unless ``stop`` is set or it is shorter than 1e-9,
-turned to at most ``max_turn`` from the heading (docs/model.md, "A tick").
+``LimitTurn`` lowers ``{max_turn}``; ``Noise`` raises ``{noise}``. The host resets the
+four before each tick, then moves a full step along ``desired`` unless ``stop`` is set or
+it is shorter than 1e-9, turned by a uniform angle within +-noise/2, then to at most
+``max_turn`` from the heading (docs/model.md, "A tick").
 """
 
 from __future__ import annotations
@@ -31,14 +33,16 @@ from swarmrules.trees.extended import (
 __all__ = ["camel", "to_btcpp_extended", "to_dot_extended"]
 
 _PORT_HELP = {
-    "d": ("double", "range: centre-to-centre distance (model units: radius 0.25)"),
+    "d": ("double", "range: centre-to-centre distance in steps (speed x tick)"),
     "k": ("int", "the least number of neighbours"),
     "a": ("double", "angle (degrees)"),
     "t": ("double", "the largest turn per tick (degrees)"),
+    "e": ("double", "noise width (degrees): a uniform turn within +-e/2"),
 }
 _MODIFIER_PORTS = {
     "stop": ("output_port", "stop", "bool", "set: the agent does not move this tick"),
     "limit_turn": ("inout_port", "max_turn", "double", "lowered to t: the turn bound"),
+    "noise": ("inout_port", "noise", "double", "raised to e: the noise width"),
 }
 
 

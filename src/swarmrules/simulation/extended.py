@@ -35,7 +35,7 @@ __all__ = [
 
 N_EXT_ACTIONS = len(EXT_ACTIONS)
 _SEQ, _FB, _ACT, _COND = 0, 1, 2, 3
-_ALIGN, _COHESION, _SEP_WITHIN, _KEEP, _STOP, _WALLS, _TURN = range(9, 16)
+_ALIGN, _COHESION, _SEP_WITHIN, _KEEP, _STOP, _WALLS, _TURN, _NOISE = range(9, 17)
 _NEAR, _AT_LEAST, _ALONE, _NEAR_WALL, _MISALIGNED = range(5)
 _MOVED = 1e-3  # a step shorter than this fraction of a full step does not set the heading
 _MAX_DEPTH = 64
@@ -158,13 +158,15 @@ def _action_vector(code, p0, xs, ys, hx, hy, n, i, width, height, period):
 def _tick_tree(nodes, size, i, xs, ys, hx, hy, n, width, height, period, counts, ext, stack):
     """Tick agent i's tree: paper action counts into ``counts`` (N_EXT_ACTIONS,), the sum
     of the new vector actions into ext[0:2], whether any ran into ext[2], stop into
-    ext[3] and the smallest turn bound into ext[4] (inf: none)."""
+    ext[3], the smallest turn bound into ext[4] (inf: none) and the widest noise into
+    ext[5] (0: none)."""
     counts[:] = 0
     ext[0] = 0.0
     ext[1] = 0.0
     ext[2] = 0.0
     ext[3] = 0.0
     ext[4] = np.inf
+    ext[5] = 0.0
     depth = 0
     pos = 0
     while True:
@@ -185,6 +187,8 @@ def _tick_tree(nodes, size, i, xs, ys, hx, hy, n, width, height, period, counts,
                 ext[3] = 1.0
             elif code == _TURN:
                 ext[4] = min(ext[4], p0)
+            elif code == _NOISE:
+                ext[5] = max(ext[5], p0)
             elif code >= _ALIGN:
                 ax, ay = _action_vector(code, p0, xs, ys, hx, hy, n, i, width, height, period)
                 ext[0] += ax
@@ -256,6 +260,13 @@ def _turn(hx, hy, ux, uy, bound):
 
 
 @_jit
+def _rotate(ux, uy, angle):
+    c = math.cos(angle)
+    s = math.sin(angle)
+    return ux * c - uy * s, ux * s + uy * c
+
+
+@_jit
 def _uses(nodes, size, code):
     for k in range(size):  # noqa: SIM110 (numba compiles a loop, not a generator)
         if int(nodes[k, 0]) == _ACT and int(nodes[k, 1]) == code:
@@ -286,7 +297,7 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
     lanes = np.zeros((3, m))
     hints = np.full((2, n), -1, dtype=np.int64)
     counts = np.zeros((n, N_EXT_ACTIONS), dtype=np.int64)
-    ext = np.zeros((n, 5))
+    ext = np.zeros((n, 6))
     stack = np.zeros(_MAX_DEPTH, dtype=np.int64)
     d_sense2 = d_sense * d_sense
     perc2 = perception * perception
@@ -294,6 +305,7 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
     uses_s = _uses(nodes, size, pk.SEPARATION)
     uses_c = _uses(nodes, size, pk.CLUSTERING)
     uses_r = _uses(nodes, size, pk.RANDOM)
+    uses_noise = _uses(nodes, size, _NOISE)
     lo, hi_x, hi_y = radius, width - radius, height - radius
     out[0] = initial
     clean = pk.max_overlap(initial, radius, period) < tolerance and pk.inside(
@@ -337,8 +349,13 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
             # the paper's arithmetic, (speed * s / |s|) * tick, unless the turn is bounded
             dx = (speed * sx / norm) * tick if move else 0.0
             dy = (speed * sy / norm) * tick if move else 0.0
-            if move and ext[i, 4] < np.inf:
-                ux, uy = _turn(hx[i], hy[i], sx / norm, sy / norm, ext[i, 4])
+            if move and (ext[i, 4] < np.inf or ext[i, 5] > 0.0):
+                ux = sx / norm
+                uy = sy / norm
+                if ext[i, 5] > 0.0:  # Vicsek's noise: a turn uniform in [-w/2, w/2]
+                    ux, uy = _rotate(ux, uy, (headings[t, i] / (2.0 * math.pi) - 0.5) * ext[i, 5])
+                if ext[i, 4] < np.inf:
+                    ux, uy = _turn(hx[i], hy[i], ux, uy, ext[i, 4])
                 dx = (speed * ux) * tick
                 dy = (speed * uy) * tick
             keys[i] = _image(xs[i] - gx, period, 0) * dx + _image(ys[i] - gy, period, 1) * dy
@@ -363,7 +380,7 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
             if step > _MOVED * speed * tick:
                 hx[i] = dx / step
                 hy[i] = dy / step
-        if was_clean and not uses_r and same:
+        if was_clean and not uses_r and not uses_noise and same:
             # a fixed point: nothing moved, so no heading changed either
             for k in range(t + 2, out.shape[0]):
                 out[k] = cur
@@ -407,9 +424,10 @@ def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None):
     return out, moved
 
 
-def encode_node_batch(trees: list[Node]) -> tuple[np.ndarray, np.ndarray]:
-    """The trees, as given, as (batch, nodes, 5) rows and their sizes."""
-    rows = [encode_nodes(t) for t in trees]
+def encode_node_batch(trees: list[Node], step: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """The trees, as given, as (batch, nodes, 5) rows and their sizes; distances are
+    ``step`` (speed x tick) times their parameter."""
+    rows = [encode_nodes(t, step) for t in trees]
     width = max((len(r) for r in rows), default=1)
     out = np.zeros((len(rows), width, 5))
     for b, r in enumerate(rows):
@@ -438,7 +456,7 @@ def simulate_nodes(
         raise InputError("need one tree, start, initial headings and heading stream per row")
     if any(t.depth >= _MAX_DEPTH for t in trees):
         raise InputError(f"trees deeper than {_MAX_DEPTH - 1} levels cannot be simulated")
-    nodes, sizes = encode_node_batch(trees)
+    nodes, sizes = encode_node_batch(trees, config.speed * config.tick)
     out = np.empty((batch, headings.shape[1] + 1, agents, 2))
     if batch == 0:
         return out

@@ -27,6 +27,8 @@ __all__ = [
     "DISTANCES",
     "COUNTS",
     "ANGLES",
+    "NOISES",
+    "STOCHASTIC",
     "SEQ",
     "FB",
     "ACT",
@@ -43,12 +45,14 @@ __all__ = [
 
 SEQ, FB, ACT, COND = 0, 1, 2, 3
 
-# The small discrete parameter set, in the model's units (radius 0.25, one tick): centre
-# distances, neighbour counts, angles in degrees.
-DISTANCES = (1.0, 2.0, 4.0)
+# The small discrete parameter set: centre distances in steps (the distance an agent
+# moves in one tick, speed x tick: 1 m in the paper's world), neighbour counts, angles
+# in degrees (the noise's full width too).
+DISTANCES = (1.0, 2.0, 3.0, 4.0, 8.0, 16.0)
 COUNTS = (2, 3, 5)
 ANGLES = (45.0, 90.0)
 TURNS = (22.5, 45.0, 90.0)
+NOISES = (15.0, 30.0, 60.0, 120.0)
 
 # Action codes: the paper's nine keep theirs (0..8); each further action names the kinds
 # of its parameters ("d" distance, "a" angle).
@@ -60,6 +64,7 @@ EXT_ACTIONS: tuple[str, ...] = ACTIONS + (
     "stop",
     "avoid_walls",
     "limit_turn",
+    "noise",
 )
 ACTION_PARAMS: dict[str, tuple[str, ...]] = {name: () for name in ACTIONS} | {
     "alignment": ("d",),
@@ -69,6 +74,7 @@ ACTION_PARAMS: dict[str, tuple[str, ...]] = {name: () for name in ACTIONS} | {
     "stop": (),
     "avoid_walls": ("d",),
     "limit_turn": ("t",),
+    "noise": ("e",),
 }
 CONDITIONS: tuple[str, ...] = (
     "neighbour_within",
@@ -84,10 +90,12 @@ CONDITION_PARAMS: dict[str, tuple[str, ...]] = {
     "near_wall": ("d",),
     "misaligned": ("a", "d"),
 }
-_CHOICES = {"d": DISTANCES, "k": COUNTS, "a": ANGLES, "t": TURNS}
+_CHOICES = {"d": DISTANCES, "k": COUNTS, "a": ANGLES, "t": TURNS, "e": NOISES}
 # Actions that change how the agent moves rather than adding a vector: executing one
 # twice in a tick is executing it once.
-MODIFIERS = ("stop", "limit_turn")
+MODIFIERS = ("stop", "limit_turn", "noise")
+# Leaves that read the random heading stream: a tree holding one is run several times.
+STOCHASTIC = ("random", "noise")
 
 
 @dataclass(frozen=True)
@@ -125,7 +133,7 @@ class Node:
 
     @property
     def stochastic(self) -> bool:
-        return self.name == "random" or any(c.stochastic for c in self.children)
+        return self.name in STOCHASTIC or any(c.stochastic for c in self.children)
 
     def nodes(self) -> list[Node]:
         """Every node in preorder."""
@@ -367,9 +375,10 @@ def canonical(node: Node) -> Node:
 
 
 # ----------------------------------------------------------------------- numba arrays
-def encode_nodes(node: Node) -> np.ndarray:
+def encode_nodes(node: Node, step: float = 1.0) -> np.ndarray:
     """The tree in preorder as float64 rows (kind, code, p0, p1, end), ``end`` being the
-    index just after the node's subtree. Angles are given to the kernel in radians."""
+    index just after the node's subtree. Angles are given to the kernel in radians and
+    distances in lengths: ``step`` (speed x tick) times their number of steps."""
     rows: list[list[float]] = []
 
     def visit(n: Node) -> None:
@@ -377,7 +386,7 @@ def encode_nodes(node: Node) -> np.ndarray:
         if n.kind in (ACT, COND):
             code = EXT_ACTIONS.index(n.name) if n.kind == ACT else CONDITIONS.index(n.name)
             kinds = ACTION_PARAMS[n.name] if n.kind == ACT else CONDITION_PARAMS[n.name]
-            ps = [math.radians(p) if k in "at" else p for k, p in zip(kinds, n.params, strict=True)]
+            ps = [_kernel_value(k, p, step) for k, p in zip(kinds, n.params, strict=True)]
             ps += [0.0] * (2 - len(ps))
             rows.append([n.kind, code, ps[0], ps[1], at + 1])
             return
@@ -388,6 +397,12 @@ def encode_nodes(node: Node) -> np.ndarray:
 
     visit(node if node.kind in (SEQ, FB) else Node(SEQ, children=(node,)))
     return np.array(rows, dtype=np.float64)
+
+
+def _kernel_value(kind: str, value: float, step: float) -> float:
+    if kind in "ate":
+        return math.radians(value)
+    return value * step if kind == "d" else value
 
 
 # --------------------------------------------------------------------- random trees

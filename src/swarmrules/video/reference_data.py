@@ -11,12 +11,14 @@ another folder holding the wheels is reused when present) and the member unzippe
 Two periodic Vicsek simulators from PyPI (issue 10) are fetched the same way and run
 from their unpacked files, never installed: pyvicsek 0.3.0 (import name ``vicsek``, a
 wheel) and vicsekerel 1.0.0 (an sdist; its animation module, which needs IPython, is
-replaced by a stub).
+replaced by a stub). So is a Reynolds boids package (issue 12), boids 0.2.1, whose update
+functions are driven here in its own loop's order without its pygame window.
 """
 
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import os
 import shutil
 import subprocess
@@ -37,6 +39,7 @@ __all__ = [
     "reference_trajectories",
     "pyvicsek_run",
     "vicsekerel_run",
+    "boids_run",
 ]
 
 WHEELS = {
@@ -51,7 +54,8 @@ MEMBERS = {
         "trajectorytools/data/test_trajectories_idtrackerai.npy",
     ),
 }
-PACKAGES = {"pyvicsek": "0.3.0", "vicsekerel": "1.0.0"}  # periodic Vicsek simulators
+# periodic Vicsek simulators, and Reynolds boids (issue 12)
+PACKAGES = {"pyvicsek": "0.3.0", "vicsekerel": "1.0.0", "boids": "0.2.1"}
 _SHARED = Path("/work/cache/wheels")
 
 
@@ -141,18 +145,96 @@ def _import(root: Path, module: str):
 
 
 def pyvicsek_run(
-    n: int, length: float, speed: float, noise: float, reach: float, steps: int, seed: int
-) -> np.ndarray:
+    n: int, length: float, speed: float, noise: float, reach: float, steps: int, seed: int,
+    walls: bool = False,
+) -> np.ndarray:  # fmt: skip
     """(steps + 1, n, 2) positions of pyvicsek's Vicsek model on a periodic square of
-    side ``length`` (one step per unit time)."""
+    side ``length`` (one step per unit time). ``walls``: pyvicsek without its periodic
+    boundary (``use_pbc=False``) and reflecting walls added after each of its steps: a
+    particle beyond a side is mirrored back into the square and its velocity component
+    across that side reversed (pyvicsek has no walls of its own)."""
     vicsek = _import(fetch_package("pyvicsek"), "vicsek")
     particles = vicsek.initialize_random_particles(n, length, speed, 2, seed=seed)
-    model = vicsek.Vicsek(length, particles, reach, speed, noise, seed=seed + 1)
+    model = vicsek.Vicsek(length, particles, reach, speed, noise, use_pbc=not walls, seed=seed + 1)
     out = [model.positions.copy()]
     for _ in range(steps):
         model.step()
+        if walls:
+            _reflect(model.positions, model.velocities, length)
         out.append(model.positions.copy())
     return np.stack(out)
+
+
+def _reflect(pos: np.ndarray, vel: np.ndarray, length: float) -> None:
+    """Mirror positions beyond [0, length] back inside and reverse their velocity
+    component, in place (pyvicsek's arrays must not be reallocated)."""
+    low, high = pos < 0.0, pos > length
+    pos[low] = -pos[low]
+    pos[high] = 2.0 * length - pos[high]
+    vel[low | high] = -vel[low | high]
+
+
+def boids_run(
+    n: int, width: float, height: float, steps: int, seed: int, **rules: float
+) -> np.ndarray:
+    """(steps + 1, n, 2) positions of boids 0.2.1's flock, one frame per pass of its loop.
+
+    Its ``run_simulation`` draws n boids uniformly in the window with velocities uniform
+    in [-max_speed, max_speed] (here from ``random.Random(seed)``, in its order), then
+    each frame updates the boids one after the other, in place (a boid sees the earlier
+    ones' new positions): ``fly_towards_center``, ``avoid_others``, ``match_velocity``,
+    ``limit_speed``, ``keep_within_bounds``, ``Boid.update``. ``rules`` override its
+    defaults (alignment 0.05, separation 0.05, cohesion 0.01, max_speed 5, turning_speed
+    1, margin_between_boids 20, min_distance 20, visual_range 75); pixels, per frame."""
+    import random
+
+    p = {"alignment": 0.05, "separation": 0.05, "cohesion": 0.01, "max_speed": 5.0,
+         "turning_speed": 1.0, "margin_between_boids": 20.0, "min_distance": 20.0,
+         "visual_range": 75.0} | rules  # fmt: skip
+    f, boid_class = _boids_modules()
+    draw = random.Random(seed)  # noqa: S311 (a simulation's seed, not a secret)
+    v = p["max_speed"]
+    boids = [
+        boid_class(x=draw.uniform(0, width), y=draw.uniform(0, height),
+                   dx=draw.uniform(-v, v), dy=draw.uniform(-v, v))
+        for _ in range(n)
+    ]  # fmt: skip
+    out = [[(b.x, b.y) for b in boids]]
+    for _ in range(steps):
+        for b in boids:
+            f.fly_towards_center(boids, b, cohesion=p["cohesion"], visual_range=p["visual_range"])
+            f.avoid_others(boids, b, min_distance=p["min_distance"], separation=p["separation"])
+            f.match_velocity(boids, b, alignment=p["alignment"], visual_range=p["visual_range"])
+            f.limit_speed(b, max_speed=p["max_speed"])
+            f.keep_within_bounds(
+                b, width=width, height=height, margin_between_boids=p["margin_between_boids"],
+                turning_speed=p["turning_speed"],
+            )  # fmt: skip
+            b.update()
+        out.append([(b.x, b.y) for b in boids])
+    return np.asarray(out, dtype=np.float64)
+
+
+def _boids_modules():
+    """boids 0.2.1's ``functions`` module and ``Boid`` class, imported from its unpacked
+    wheel. Its package ``__init__`` opens a pygame window module, so the package is
+    created bare; ``boid.py`` imports pygame only to draw, so a stub stands in for it
+    when pygame is not installed (never called: nothing is drawn)."""
+    root = fetch_package("boids")
+    if "boids" not in sys.modules:
+        package = types.ModuleType("boids")
+        package.__path__ = [str(root / "boids")]
+        sys.modules["boids"] = package
+    stubbed = "pygame" not in sys.modules and importlib.util.find_spec("pygame") is None
+    if stubbed:
+        sys.modules["pygame"] = types.ModuleType("pygame")
+    try:
+        functions = _import(root, "boids.functions")
+        boid = _import(root, "boids.boid")
+    finally:
+        if stubbed:
+            del sys.modules["pygame"]
+    return functions, boid.Boid
 
 
 def vicsekerel_run(
