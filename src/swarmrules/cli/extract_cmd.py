@@ -33,6 +33,7 @@ from swarmrules.export.extended import to_btcpp_extended, to_dot_extended
 from swarmrules.observation import atomic_write, detect_format, locked_folder, write_trajectory
 from swarmrules.observation.formats import WORLD_NUMBERS, npz_shape
 from swarmrules.report import assess, write_report
+from swarmrules.report.confidence import check_seeds
 from swarmrules.report.extended import assess_extended
 from swarmrules.report.html import EXTENDED_FIGURES
 from swarmrules.search.extended import extract_extended, parse_library
@@ -162,6 +163,7 @@ OUTPUT_FILES += tuple(f"{name}.png" for name in EXTENDED_FIGURES)
 
 def run(args: argparse.Namespace) -> int:
     args.grammar = grammar(args)
+    check_seeds(args.confidence_seeds)  # refused before the search, not after it
     video = Path(args.input).is_file() and detect_format(args.input) == "video"
     search = search_config(args, video=video)
     if not args.output:
