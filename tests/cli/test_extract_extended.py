@@ -32,6 +32,7 @@ def test_the_default_is_the_extended_grammar_with_verdict_and_report(cli, paper_
     assert record["leaves"] == ["aggregation", "north_east"]
     # it replays the observation exactly: the fidelity says so, and nothing as simple ties
     assert record["fidelity"]["level"] == "exact" and record["verdict"] == "unique"
+    assert record["fidelity_one_run"]["level"] == "exact"
     assert record["verdict_kind"] == "unique"
     assert record["alternatives"][0]["tree"] == record["tree"]
     assert record["alternatives"][0]["complexity"] == 3
@@ -43,6 +44,7 @@ def test_the_default_is_the_extended_grammar_with_verdict_and_report(cli, paper_
     assert {p.stem for p in out.glob("*.png")} == set(EXTENDED_FIGURES)
     page = (out / "report.html").read_text()
     assert "<h2>Fit against complexity</h2>" in page and "In the paper's grammar" in page
+    assert "On one run from frame 1 (no windows): exact" in page
     assert "windows of 3 ticks" in page and "<td>persistence</td>" in page
 
 
@@ -55,6 +57,7 @@ def test_one_vocabulary_with_the_paper_grammar(cli, paper_swarm):
     paper = json.loads(stdout)
     assert paper["grammar"] == "paper" and paper["paper_tree"] == paper["tree"]
     assert set(paper) - set(extended) == {"cache_hits"}
+    assert set(extended["fidelity_one_run"]) == set(paper["fidelity"])
     assert set(paper["alternatives"][0]) <= set(extended["alternatives"][0])
     assert set(paper["fidelity"]) == set(extended["fidelity"])
 
@@ -65,6 +68,7 @@ def test_text_output(cli, paper_swarm):
     assert "extracted tree: sequence(aggregation, north_east)  (the simplest" in out
     assert "paper notation: A-NE" in out and "fit against complexity:" in out
     assert "verdict:        unique (" in out and "fidelity:       exact:" in out
+    assert "  one run:      exact:" in out
 
 
 def test_exhaustive_search_means_the_paper_grammar(cli, paper_swarm, tmp_path):

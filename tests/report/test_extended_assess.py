@@ -9,7 +9,12 @@ import pytest
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.observation import Trajectory
 from swarmrules.report.confidence import Alternative, _verdict, confidence_seeds, verdict_kind
-from swarmrules.report.extended import assess_extended, fresh_evaluator, signature
+from swarmrules.report.extended import (
+    assess_extended,
+    fresh_evaluator,
+    one_run_fidelity,
+    signature,
+)
 from swarmrules.search import prepare_observation
 from swarmrules.search.extended import extract_extended
 from swarmrules.search.gp import GPConfig
@@ -86,6 +91,10 @@ def test_its_own_tree_is_a_faithful_fit_and_a_wrong_one_is_not(noisy):
     wrong = assess_extended(as_result(result, "sequence(north_east)"), obs, seeds=8)
     assert not wrong.confidence.fidelity.good
     assert wrong.confidence.verdict == "no good fit"
+    # the same on one run from frame 1 to the end (the paper grammar's measure)
+    own = one_run_fidelity(as_result(result, NOISY), obs, seeds=8)
+    assert own.level == "faithful" and own.runs == 8 * result.search.replicates
+    assert not one_run_fidelity(as_result(result, "sequence(north_east)"), obs, seeds=8).good
 
 
 def test_a_deterministic_tree_replays_exactly():
@@ -94,6 +103,7 @@ def test_a_deterministic_tree_replays_exactly():
     result = extract_extended(obs, SearchConfig(seed=0), CFG, gp, polish=0)
     fid = assess_extended(as_result(result, FIXED), obs, seeds=3).confidence.fidelity
     assert fid.level == "exact" and fid.to_observation == 0.0
+    assert one_run_fidelity(as_result(result, FIXED), obs, seeds=3).level == "exact"
 
 
 def alt(text, gap, se, complexity, sd=0.1, same=False):

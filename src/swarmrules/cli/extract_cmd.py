@@ -34,7 +34,7 @@ from swarmrules.observation import atomic_write, detect_format, locked_folder, w
 from swarmrules.observation.formats import WORLD_NUMBERS, npz_shape
 from swarmrules.report import assess, write_report
 from swarmrules.report.confidence import check_seeds
-from swarmrules.report.extended import assess_extended
+from swarmrules.report.extended import assess_extended, one_run_fidelity
 from swarmrules.report.html import EXTENDED_FIGURES
 from swarmrules.search.extended import extract_extended, parse_library
 from swarmrules.search.extract import first_batch
@@ -307,6 +307,7 @@ def _run_extended(args, search: SearchConfig, traj, given):
     for w in warnings + result.warnings:
         warn(w)
     judged = _verdict_bar(args, assess_extended, result, obs)
+    one_run = one_run_fidelity(result, obs, seeds=args.confidence_seeds)
     if world.sensing.confidence != "exact":
         world = world.with_sensing(world.sensing.value, SENSING_NOT_FITTED, "none")
     paper = result.paper_tree
@@ -315,6 +316,7 @@ def _run_extended(args, search: SearchConfig, traj, given):
         "leaves": None if paper is None else paper.names,
         "codes": None if paper is None else paper.codes,
         "timings": {"infer_world": infer_seconds, "total": time.perf_counter() - start},
+        "fidelity_one_run": one_run.to_dict(),
     }
     return record, judged, world
 
@@ -382,6 +384,8 @@ def _print_text(record: dict, out: Path | None) -> None:
         print(f"  {alt['fitness']:9.4f}  {alt['tree']}")
     print(f"verdict:        {record['verdict']} ({record['verdict_explanation']})")
     print(f"fidelity:       {record['fidelity']['words']}")
+    if extended:
+        print(f"  one run:      {record['fidelity_one_run']['words']}")
     print("world:")
     for name, value, confidence, how in world_rows(record["world"]):
         print(f"  {name:15s} {value:24s} {confidence:7s} {how}")

@@ -28,7 +28,9 @@ from swarmrules.report.confidence import (
     confidence_seeds,
     judge,
     motion_signature,
+    replicate_scores,
 )
+from swarmrules.report.fidelity import Fidelity, fidelity
 from swarmrules.search import prepare_observation
 from swarmrules.search.extended import (
     ExtendedResult,
@@ -39,7 +41,7 @@ from swarmrules.search.extended import (
 from swarmrules.simulation.extended import simulate_nodes
 from swarmrules.trees.extended import Node, paper_tree
 
-__all__ = ["assess_extended", "fresh_evaluator", "free_run", "signature"]
+__all__ = ["assess_extended", "fresh_evaluator", "free_run", "one_run_fidelity", "signature"]
 
 
 def signature(node: Node) -> tuple:
@@ -127,3 +129,17 @@ def assess_extended(
         result.channels,
         frames,
     )
+
+
+def one_run_fidelity(
+    result: ExtendedResult, traj: Trajectory, *, seeds: int = 16, seed: int | None = None
+) -> Fidelity:
+    """The chosen tree's fidelity on one run from frame 1 to the end per replicate (no
+    windows), on the same fresh seed sets and with the search's normaliser: the measure
+    of the paper grammar's observed protocol, to set beside its answers."""
+    check_seeds(seeds)
+    obs, _ = prepare_observation(traj, result.sim)
+    seqs = confidence_seeds(result.search.seed if seed is None else seed, seeds)
+    evaluators = [fresh_evaluator(obs, result, s, None) for s in seqs]
+    _, runs = replicate_scores([result.tree], evaluators, result.normaliser)
+    return fidelity(evaluators[0].observed, runs, result.normaliser, result.channels)

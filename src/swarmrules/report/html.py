@@ -203,11 +203,20 @@ def _header(record: dict) -> str:
         f'<p>True tree: <span class="tree obs">{_E(true)}</span></p>' if true else "",
         f'<p><span class="badge {kind}">{_E(v)}</span> {_E(record["verdict_explanation"])}.</p>',
         f"<p>Behavioural fidelity: {_E(record['fidelity']['words'])}.</p>",
+        _one_run(record),
         f'<p class="small">Input <code>{_E(str(record.get("input", "")))}</code> · fitness '
         f"{record['fitness']:.4f} · {record['evaluations']} distinct trees simulated · "
         f"{record['seconds']:.2f} s</p>",
     ]
     return "\n".join(x for x in lines if x)
+
+
+def _one_run(record: dict) -> str:
+    """The extended grammar's fidelity on one run from frame 1 (the paper's measure)."""
+    if "fidelity_one_run" not in record:
+        return ""
+    words = record["fidelity_one_run"]["words"]
+    return f"<p>On one run from frame 1 (no windows): {_E(words)}.</p>"
 
 
 def _paper_notation(record: dict) -> str:
