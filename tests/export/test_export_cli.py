@@ -167,20 +167,9 @@ def test_failed_export_keeps_an_existing_file(cli, tmp_path):
     assert target.read_text() == "old"
 
 
-ROBOT = {
-    "speed": 0.3,
-    "speed_unit": "m/s",
-    "tick": 0.5,
-    "tick_unit": "s",
-    "sensing": 0.1,
-    "radius": 0.05,
-    "length_unit": "m",
-}
-
-
-def test_exports_carry_the_observed_world(cli, result_json):
+def test_exports_carry_the_observed_world(cli, result_json, robot):
     data = json.loads(result_json.read_text())
-    result_json.write_text(json.dumps(data | {"robot": ROBOT}))
+    result_json.write_text(json.dumps(data | {"robot": robot}))
     code, out, err = cli("export", result_json, "--format", "btcpp")
     assert code == 0, err
     seq = ET.fromstring(out).find("BehaviorTree/Sequence")

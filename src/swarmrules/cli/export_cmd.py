@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from pathlib import Path
@@ -13,15 +14,17 @@ from swarmrules.config import SimConfig
 from swarmrules.errors import InputError
 from swarmrules.export import FORMATS, SUFFIXES, export_tree, load_source
 from swarmrules.observation import atomic_write
+from swarmrules.trees.extended import Node
 
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "export",
         help="export a tree to BehaviorTree.CPP XML, py_trees, Graphviz dot or JSON",
-        description="Export the tree of RESULT: an extraction's result.json, a tree in "
-        "swarmrules JSON, a BehaviorTree.CPP XML file, or a tree in text form such as "
-        "'sequence(aggregation, random)'.",
+        description="Export the tree of RESULT: an extraction's result.json (also from "
+        "--grammar extended), a tree in swarmrules JSON, a BehaviorTree.CPP XML file, or a "
+        "tree in text form such as 'sequence(aggregation, random)' or "
+        "'fallback(sequence(near_wall[1], avoid_walls[1]), alignment[2])'.",
     )
     p.add_argument("result", metavar="RESULT", help="result.json, tree file, or tree text")
     p.add_argument(
@@ -92,13 +95,31 @@ def _distance(args: argparse.Namespace, robot: dict | None) -> float | None:
     return sensing + 2 * radius
 
 
+def _extended_world(args: argparse.Namespace, sim: SimConfig | None, robot: dict | None):
+    """An extended tree's SimConfig (the result's, else the default) with --sensing and
+    --radius applied when there is no observed world (which takes them otherwise)."""
+    sim = sim or SimConfig()
+    if robot is not None:
+        return sim
+    changed = {"sensing": args.sensing, "radius": args.radius}
+    sim = dataclasses.replace(sim, **{k: v for k, v in changed.items() if v is not None})
+    if args.sensing_distance is not None:  # centre to centre
+        if args.sensing_distance < 2 * sim.radius:
+            raise InputError("--sensing-distance is below two body radii")
+        sim = dataclasses.replace(sim, sensing=args.sensing_distance - 2 * sim.radius)
+    return sim
+
+
 def run(args: argparse.Namespace) -> int:
     fmt = choose_format(args.format, args.output)
     if args.output:
         check_output_file(args.output, inputs=[args.result])
     source = load_source(args.result)
     robot = _robot(args, source.robot)
-    sensing = _sensing(_distance(args, robot), source.sim)
+    if isinstance(source.tree, Node):
+        sensing = _extended_world(args, source.sim, robot)
+    else:
+        sensing = _sensing(_distance(args, robot), source.sim)
     text = export_tree(source.tree, fmt, sensing, robot)
     if args.output:
         atomic_write(args.output, lambda f: f.write(text.encode("utf-8")))

@@ -15,7 +15,15 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
-from swarmrules.export.btcpp import MAIN_TREE, PORT, PORT_HELP, PORT_TYPE
+from swarmrules.export.btcpp import (
+    MAIN_TREE,
+    PORT,
+    PORT_HELP,
+    PORT_TYPE,
+    WORLD_ENTRIES,
+    WORLD_SCRIPT,
+    world_comment,
+)
 from swarmrules.export.dot import _quote
 from swarmrules.trees.extended import (
     ACT,
@@ -27,6 +35,7 @@ from swarmrules.trees.extended import (
     Node,
     _number,
 )
+from swarmrules.world.model import MODEL_RADIUS
 
 __all__ = ["camel", "to_btcpp_extended", "to_dot_extended"]
 
@@ -80,11 +89,20 @@ def _model(node: Node) -> ET.Element:
     return model
 
 
-def to_btcpp_extended(node: Node) -> str:
-    """The tree as a BehaviorTree.CPP v4 XML document."""
+def to_btcpp_extended(node: Node, robot: dict | None = None) -> str:
+    """The tree as a BehaviorTree.CPP v4 XML document. ``robot`` (the observed world,
+    ``World.robot_settings``) is written as a ``<Script name="world">`` first in a
+    Sequence around the tree, setting ``speed``, ``tick``, ``sensing``, ``radius`` and
+    ``scale`` (the world's length per model unit, radius / 0.25: multiply ``d`` by it)."""
     root = ET.Element("root", BTCPP_format="4", main_tree_to_execute=MAIN_TREE)
     root.append(ET.Comment(f" swarmrules controller (extended grammar): {node.text} "))
     bt = ET.SubElement(root, "BehaviorTree", ID=MAIN_TREE)
+    if robot:
+        scale = float(robot["radius"]) / MODEL_RADIUS
+        root.insert(1, ET.Comment(f" {world_comment(robot)}; d x {scale:.6g} in the world "))
+        bt = ET.SubElement(bt, "Sequence")
+        code = "; ".join(f"{k}:={robot[k]!r}" for k in WORLD_ENTRIES) + f"; scale:={scale!r}"
+        ET.SubElement(bt, "Script", name=WORLD_SCRIPT, code=code)
     _element(bt, node)
     root.append(_model(node))
     ET.indent(root, space="  ")

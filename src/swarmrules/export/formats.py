@@ -5,11 +5,16 @@ Inputs (recognised by content, not by file name):
 
 - an extraction's ``result.json``: a JSON object with ``leaves`` (action names) and/or
   ``tree`` (text form), and optionally ``sim`` (the simulated world, whose sensing is
-  used by the py_trees export);
-- a tree in our JSON, ``{"type": "sequence", "children": [...]}``;
-- a BehaviorTree.CPP XML file (see ``btcpp.from_btcpp``);
+  used by the py_trees export); with ``"grammar": "extended"`` (``extract --grammar
+  extended``) its ``tree`` is of the extended grammar;
+- a tree in our JSON, ``{"type": "sequence", "children": [...]}`` (nested, with
+  Fallbacks and leaves such as ``"near_wall[1]"``, for the extended grammar);
+- a BehaviorTree.CPP XML file (see ``btcpp.from_btcpp``, ``extended_io.node_from_btcpp``);
 - a text file, or the argument itself, holding a tree in text form, e.g.
-  ``sequence(aggregation, random)`` or ``A R``.
+  ``sequence(aggregation, random)``, ``A R`` or ``fallback(alone[2], alignment[2])``.
+
+A tree of the paper's grammar is read as a ``Tree`` (and exported exactly as before);
+any other as an extended ``Node``.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,11 +31,15 @@ from swarmrules.errors import InputError, excerpt
 from swarmrules.export._common import exportable
 from swarmrules.export.btcpp import from_btcpp, to_btcpp
 from swarmrules.export.dot import to_dot
-from swarmrules.export.pytrees import Sensing, to_pytrees_script
+from swarmrules.export.extended import camel, to_btcpp_extended, to_dot_extended
+from swarmrules.export.extended_io import node_from_btcpp, node_from_json, node_json
+from swarmrules.export.pytrees import Sensing, to_pytrees_script, to_pytrees_script_extended
 from swarmrules.trees import Tree, parse_tree
+from swarmrules.trees.extended import CONDITIONS, EXT_ACTIONS, Node, parse_node
 
 __all__ = [
     "FORMATS",
+    "parse_any_tree",
     "SUFFIXES",
     "Source",
     "export_tree",
@@ -46,14 +56,17 @@ SUFFIXES: dict[str, str] = {
     ".dot": "dot",
     ".gv": "dot",
 }
+_EXTENDED_TAGS = tuple(camel(name) for name in (*EXT_ACTIONS[9:], *CONDITIONS))
+_PATH = re.compile(r"[/\\]|\.[A-Za-z]\w*$")
 MAX_INPUT_BYTES = 10_000_000  # a tree file is tiny; anything bigger is not one
 
 
 @dataclass(frozen=True)
 class Source:
-    """What was read: the tree, and the simulated world when the input said."""
+    """What was read: the tree (a paper ``Tree`` or an extended ``Node``), and the
+    simulated world when the input said."""
 
-    tree: Tree
+    tree: Tree | Node
     sim: SimConfig | None = None
     robot: dict | None = None  # the observed world's speed, tick, sensing, radius
 
@@ -65,10 +78,13 @@ def to_json_text(tree: Tree) -> str:
     return json.dumps(json.loads(tree.to_json()), indent=2) + "\n"
 
 
-def export_tree(tree: Tree, fmt: str, sim: Sensing = None, robot: dict | None = None) -> str:
+def export_tree(tree: Tree | Node, fmt: str, sim: Sensing = None, robot: dict | None = None) -> str:
     """The tree as text in ``fmt`` (one of ``FORMATS``); ``sim`` (the sensing ranges, see
-    ``pytrees.sensing_ranges``) is used by pytrees only; ``robot`` (the observed world,
-    ``World.robot_settings``) by btcpp and pytrees."""
+    ``pytrees.sensing_ranges``; for an extended ``Node`` a SimConfig or None) is used by
+    pytrees only; ``robot`` (the observed world, ``World.robot_settings``) by btcpp and
+    pytrees."""
+    if isinstance(tree, Node):
+        return _export_node(tree, fmt, sim, robot)
     if fmt == "btcpp":
         return to_btcpp(tree, robot)
     if fmt == "pytrees":
@@ -77,6 +93,20 @@ def export_tree(tree: Tree, fmt: str, sim: Sensing = None, robot: dict | None = 
         return to_json_text(tree)
     if fmt == "dot":
         return to_dot(tree)
+    raise InputError(f"unknown export format {fmt!r}; choose from {', '.join(FORMATS)}")
+
+
+def _export_node(node: Node, fmt: str, sim: Sensing, robot: dict | None) -> str:
+    if sim is not None and not isinstance(sim, SimConfig):
+        raise InputError("an extended tree is exported in a SimConfig's world")
+    if fmt == "btcpp":
+        return to_btcpp_extended(node, robot)
+    if fmt == "pytrees":
+        return to_pytrees_script_extended(node, sim, robot)
+    if fmt == "json":
+        return json.dumps(node_json(node), indent=2) + "\n"
+    if fmt == "dot":
+        return to_dot_extended(node)
     raise InputError(f"unknown export format {fmt!r}; choose from {', '.join(FORMATS)}")
 
 
@@ -89,12 +119,29 @@ def load_source(arg: str | Path) -> Source:
     if path.exists():
         raise InputError(f"{path} is not a file")
     text = str(arg)
-    if any(ch in text for ch in "./\\"):  # never in a tree's text form: it was a path
-        raise InputError(f"file not found: {text}")
     try:
-        return Source(parse_tree(text))
+        return Source(parse_any_tree(text))
     except InputError as exc:
+        if _PATH.search(text):  # a path separator or a file suffix: it was a path
+            raise InputError(f"file not found: {text}") from None
         raise InputError(f"{excerpt(text, 60)} is neither a file nor a tree: {exc}") from None
+
+
+_EXTENDED_WORDS = ("fallback", "[", *EXT_ACTIONS[9:], *CONDITIONS)
+
+
+def parse_any_tree(text: str) -> Tree | Node:
+    """A paper ``Tree`` when the text is one, else an extended ``Node``. When neither
+    parses, the error is the paper parser's unless the text names extended nodes."""
+    try:
+        return parse_tree(text)
+    except InputError as paper:
+        try:
+            return parse_node(text)
+        except InputError:
+            if any(word in text.lower() for word in _EXTENDED_WORDS):
+                raise
+            raise paper from None
 
 
 def _read_text(path: Path) -> str:
@@ -117,15 +164,28 @@ def parse_source_text(text: str, origin: str = "input") -> Source:
     if not stripped:
         raise InputError(f"{origin} is empty")
     if stripped.startswith("<"):
-        return Source(from_btcpp(stripped))
+        return Source(_from_xml(stripped))
     if stripped.startswith(("{", "[")):
         return _from_json(stripped, origin)
     try:
-        return Source(parse_tree(stripped))
+        return Source(parse_any_tree(stripped))
     except InputError as exc:
         raise InputError(
             f"{origin} is not a tree (text, our JSON, result.json or BehaviorTree.CPP XML): {exc}"
         ) from None
+
+
+def _from_xml(text: str) -> Tree | Node:
+    """A paper tree's XML as before; else an extended tree's (Fallback, conditions)."""
+    try:
+        return from_btcpp(text)
+    except InputError as paper:
+        try:
+            return node_from_btcpp(text)
+        except InputError:
+            if "<Fallback" in text or any(f"<{c}" in text for c in _EXTENDED_TAGS):
+                raise
+            raise paper from None
 
 
 def _from_json(text: str, origin: str) -> Source:
@@ -138,7 +198,14 @@ def _from_json(text: str, origin: str) -> Source:
     if not isinstance(data, dict):
         raise InputError(f"{origin}: expected a JSON object (result.json or a tree)")
     if "type" in data and "children" in data:
-        return Source(Tree.from_json(text))
+        try:
+            return Source(Tree.from_json(text))
+        except InputError as paper:
+            if data.get("type") != "fallback" and "[" not in text:
+                raise paper from None
+            return Source(node_from_json(data))
+    if data.get("grammar", "paper") != "paper":
+        return _extended_result(data, origin)
     if "leaves" in data or "tree" in data:
         robot = _result_robot(data.get("robot"), origin)
         return Source(_result_tree(data, origin), _result_sim(data.get("sim"), origin), robot)
@@ -146,6 +213,20 @@ def _from_json(text: str, origin: str) -> Source:
         f"{origin}: a JSON object with neither 'leaves'/'tree' (result.json) "
         "nor 'type'/'children' (a tree)"
     )
+
+
+def _extended_result(data: dict, origin: str) -> Source:
+    """An ``extract --grammar extended`` result.json: ``tree`` of the extended grammar."""
+    if data["grammar"] != "extended":
+        raise InputError(f"{origin}: unknown grammar {excerpt(str(data['grammar']))}")
+    if not isinstance(data.get("tree"), str):
+        raise InputError(f"{origin}: 'tree' must be a tree of the extended grammar in text form")
+    try:
+        node = parse_node(data["tree"])
+    except InputError as exc:
+        raise InputError(f"{origin}: 'tree': {exc}") from None
+    robot = _result_robot(data.get("robot"), origin)
+    return Source(node, _result_sim(data.get("sim"), origin), robot)
 
 
 def _result_tree(data: dict, origin: str) -> Tree:

@@ -4,6 +4,8 @@
 the leaves in ``pytrees_leaves``. ``to_pytrees_script`` writes a Python script that needs
 only py_trees: it holds a copy of ``pytrees_leaves`` (the very code the tests tick) and
 the tree, and run as ``python controller.py`` it prints the tree and ticks it once.
+``build_pytrees_extended`` and ``to_pytrees_script_extended`` do the same for a tree of
+the extended grammar, with the nodes of ``pytrees_extended`` (copied in too).
 """
 
 from __future__ import annotations
@@ -14,12 +16,21 @@ import math
 from pathlib import Path
 
 from swarmrules.config import SimConfig
-from swarmrules.export import pytrees_leaves
+from swarmrules.export import pytrees_extended, pytrees_leaves
 from swarmrules.export._common import exportable
+from swarmrules.export.pytrees_extended import ExtendedController, build_extended
 from swarmrules.export.pytrees_leaves import NAMESPACE, SwarmController, build_controller
 from swarmrules.trees import Tree
+from swarmrules.trees.extended import SEQ, Node
 
-__all__ = ["build_pytrees", "sensing_ranges", "to_pytrees_script"]
+__all__ = [
+    "build_pytrees",
+    "build_pytrees_extended",
+    "node_spec",
+    "sensing_ranges",
+    "to_pytrees_script",
+    "to_pytrees_script_extended",
+]
 
 Sensing = SimConfig | float | tuple[float, float] | None
 
@@ -63,6 +74,16 @@ def _runtime_body() -> str:
     first = ast.parse(source).body[0]
     lines = source.splitlines(keepends=True)
     return "".join(lines[first.end_lineno :]).lstrip("\n")
+
+
+def _extended_body() -> str:
+    """The source of ``pytrees_extended`` without its docstring and imports (the
+    script's copy of ``pytrees_leaves`` above it imports what it needs)."""
+    source = Path(pytrees_extended.__file__).read_text(encoding="utf-8")
+    body = ast.parse(source).body
+    last = max(i for i, n in enumerate(body) if isinstance(n, ast.Import | ast.ImportFrom))
+    lines = source.splitlines(keepends=True)
+    return "".join(lines[body[last].end_lineno :]).lstrip("\n")
 
 
 def _float_literal(value: float) -> str:
@@ -139,3 +160,128 @@ def to_pytrees_script(tree: Tree, sensing: Sensing = None, robot: dict | None = 
         constants=constants,
     )
     return _HEADER.format(text=tree.text, world=world) + _runtime_body() + footer
+
+
+# ---------------------------------------------------------------- the extended grammar
+def node_spec(node: Node) -> list:
+    """The nested list ``pytrees_extended.build_node`` takes: ``[kind, *children]`` or
+    ``[name, *params]``."""
+    if node.children:
+        return ["sequence" if node.kind == SEQ else "fallback", *map(node_spec, node.children)]
+    return [node.name, *node.params]
+
+
+def _world(sim: SimConfig | None, robot: dict | None) -> dict:
+    """The controller's world: its speed and tick, the scale from the tree's units (the
+    model's, radius 0.25) to the world's, the sensing ranges, arena and torus there."""
+    sim = sim or SimConfig()
+    scale = float(robot["radius"]) / sim.radius if robot else 1.0
+    sensing = float(robot["sensing"]) + 2 * float(robot["radius"]) if robot else None
+    arena = (sim.arena[0] * scale, sim.arena[1] * scale)
+    return {
+        "speed": float(robot["speed"]) if robot else sim.speed,
+        "tick": float(robot["tick"]) if robot else sim.tick,
+        "scale": scale,
+        "sensing": sim.sensing_distance * scale if sensing is None else sensing,
+        "perception": sim.perception_range * scale,
+        "arena": arena,
+        "period": None if sim.period is None else arena,
+    }
+
+
+def build_pytrees_extended(
+    node: Node,
+    sim: SimConfig | None = None,
+    robot: dict | None = None,
+    *,
+    namespace: str = NAMESPACE,
+    seed: int | None = None,
+) -> ExtendedController:
+    """The extended tree as py_trees behaviours, run in the world of ``sim`` (default
+    ``SimConfig()``), or of ``robot`` (the observed world's speed, tick, radius and
+    sensing, ``World.robot_settings``; the tree's distances, in model units, are scaled
+    by radius / 0.25). Tick it with ``controller.tick_agent(position, others, facing,
+    others_facing, heading)``."""
+    return build_extended(node_spec(node), namespace=namespace, seed=seed, **_world(sim, robot))
+
+
+_EXT_FOOTER = """
+
+# ----------------------------------------------------------------------------- the tree
+TREE = {spec}
+SPEED = {speed}
+TICK = {tick}
+SCALE = {scale}  # world length units per unit of the tree's distances
+SENSING = {sensing}  # separation's centre distance
+PERCEPTION = {perception}
+ARENA = {arena}
+PERIODIC = {periodic}{constants}
+
+
+def build(namespace: str = NAMESPACE, seed: int | None = None) -> ExtendedController:
+    \"\"\"The controller: {text}.\"\"\"
+    return build_extended(
+        TREE, speed=SPEED, tick=TICK, seed=seed, scale=SCALE, sensing=SENSING,
+        perception=PERCEPTION, arena=ARENA, period=ARENA if PERIODIC else None,
+        namespace=namespace,
+    )
+
+
+if __name__ == "__main__":
+    demo_extended(build())
+"""
+
+_EXT_HEADER = '''#!/usr/bin/env python3
+"""A swarmrules controller of the extended grammar for py_trees:
+
+    {text}
+
+Generated by `swarmrules export --format pytrees`; needs only Python 3.10+ and py_trees
+(`pip install py_trees`). Run it (`python this_file.py`) to print the tree and tick it
+once on an example neighbourhood. On a robot, import it and each control step call
+
+    status, (dx, dy) = controller.tick_agent(
+        my_position, other_positions, my_facing, other_facings, heading)
+
+with `controller = build()`, and move by (dx, dy) (a full step of SPEED x TICK, or none).
+`facing` is an agent's heading state, a unit vector: after each step set it with
+`next_facing(facing, actual_step, SPEED * TICK)`. Leave `heading` out to draw a fresh
+one for `random` each tick. Positions are in the arena's frame (origin at a corner,
+ARENA wide and high; a torus when PERIODIC).{world}
+
+Collisions are not the controller's part: the simulator it was extracted with moves the
+agents one at a time, front first, each stopping at its first contact and sliding along
+it (see the notes above `class SwarmNode`).
+"""
+
+'''
+
+
+def to_pytrees_script_extended(
+    node: Node, sim: SimConfig | None = None, robot: dict | None = None
+) -> str:
+    """A standalone Python script that rebuilds the extended ``node`` with py_trees and
+    ticks it (see ``build_pytrees_extended`` for ``sim`` and ``robot``)."""
+    world = _world(sim, robot)
+    constants, note = "", ""
+    if robot:
+        constants = f"\nRADIUS = {float(robot['radius'])!r}"
+        constants += f"\nSENSING_EDGE = {float(robot['sensing'])!r}"
+        note = (
+            f"\nThe observed world (lengths in {robot['length_unit']}): move at SPEED "
+            f"{robot['speed_unit']}, decide every TICK {robot['tick_unit']}."
+        )
+    footer = _EXT_FOOTER.format(
+        spec=json.dumps(node_spec(node)),
+        speed=repr(world["speed"]),
+        tick=repr(world["tick"]),
+        scale=repr(world["scale"]),
+        sensing=_float_literal(world["sensing"]),
+        perception=_float_literal(world["perception"]),
+        arena=repr(world["arena"]),
+        periodic=world["period"] is not None,
+        constants=constants,
+        text=node.text,
+    )
+    header = _EXT_HEADER.format(text=node.text, world=note)
+    return header + _runtime_body() + "\n\n" + _extended_body() + footer

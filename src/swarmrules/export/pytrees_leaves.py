@@ -33,6 +33,17 @@ COINCIDENT = 1e-12  # two centres closer than this have no direction between the
 SENSING_DISTANCE = 1.0  # centre to centre: 0.5 m edge to edge plus two radii of 0.25 m
 
 Point = tuple[float, float]
+Period = tuple[float, float] | None  # None: solid walls; (W, H): a torus
+
+
+def image(d: float, period: Period, axis: int) -> float:
+    """The minimum image of a displacement component along ``axis`` (0: x, 1: y) on a
+    torus, ``d`` itself with walls (the simulator's ``kernels._image``)."""
+    if period is None:
+        return d
+    length = period[axis]
+    half = 0.5 * length
+    return d - length if d > half else (d + length if d < -half else d)
 
 
 def unit_or_zero(x: float, y: float) -> Point:
@@ -41,6 +52,33 @@ def unit_or_zero(x: float, y: float) -> Point:
     if norm < COINCIDENT:
         return 0.0, 0.0
     return x / norm, y / norm
+
+
+def add_to_desired(leaf: py_trees.behaviour.Behaviour, vector: Point) -> py_trees.common.Status:
+    """Add ``vector`` to the leaf's blackboard entry ``desired``: SUCCESS."""
+    vx, vy = vector
+    dx, dy = leaf.blackboard.desired
+    leaf.blackboard.desired = (dx + vx, dy + vy)
+    leaf.feedback_message = f"added ({vx:.3f}, {vy:.3f})"
+    return py_trees.common.Status.SUCCESS
+
+
+def separation_vector(me: Point, others, reach: float, period: Period) -> Point:
+    """unit(sum of unit(p_i - p_j)) over the others within centre distance ``reach``
+    (coincident ones skipped), as the simulator's separation sums."""
+    xi, yi = me
+    limit2 = reach * reach
+    sx = 0.0
+    sy = 0.0
+    for x, y in others:
+        dx = image(xi - float(x), period, 0)
+        dy = image(yi - float(y), period, 1)
+        d2 = dx * dx + dy * dy
+        if d2 <= limit2 and d2 >= COINCIDENT * COINCIDENT:
+            d = math.sqrt(d2)
+            sx += dx / d
+            sy += dy / d
+    return unit_or_zero(sx, sy)
 
 
 class SwarmAction(py_trees.behaviour.Behaviour):
@@ -55,10 +93,12 @@ class SwarmAction(py_trees.behaviour.Behaviour):
         namespace: str = NAMESPACE,
         sensing: float = SENSING_DISTANCE,
         perception: float = math.inf,
+        period: Period = None,
     ) -> None:
         super().__init__(name or self.action)
         self.sensing = float(sensing)
         self.perception = float(perception)
+        self.period = None if period is None else (float(period[0]), float(period[1]))
         self.blackboard = self.attach_blackboard_client(name=self.name, namespace=namespace)
         for key in self.reads():
             self.blackboard.register_key(key=key, access=py_trees.common.Access.READ)
@@ -74,40 +114,45 @@ class SwarmAction(py_trees.behaviour.Behaviour):
 
     def update(self) -> py_trees.common.Status:
         """Add this action's vector to ``desired``; always SUCCESS."""
-        vx, vy = self.vector()
-        dx, dy = self.blackboard.desired
-        self.blackboard.desired = (dx + vx, dy + vy)
-        self.feedback_message = f"added ({vx:.3f}, {vy:.3f})"
-        return py_trees.common.Status.SUCCESS
+        return add_to_desired(self, self.vector())
 
     def _me(self) -> Point:
         x, y = self.blackboard.position
         return float(x), float(y)
 
     def _perceived(self) -> list[Point]:
-        """The other agents within perception range (all of them by default)."""
+        """The other agents within perception range (all of them by default), each as
+        its offset from this agent (the minimum image on a torus)."""
         xi, yi = self._me()
         limit2 = self.perception * self.perception
         out = []
         for x, y in self.blackboard.others:
-            dx = float(x) - xi
-            dy = float(y) - yi
+            dx = image(float(x) - xi, self.period, 0)
+            dy = image(float(y) - yi, self.period, 1)
             if dx * dx + dy * dy <= limit2:
-                out.append((float(x), float(y)))
+                out.append((dx, dy))
         return out
 
     def _to_centroid(self) -> Point:
-        """Unit vector towards the centroid of the perceived other agents."""
-        seen = self._perceived()
-        if not seen:
-            return 0.0, 0.0
+        """Unit vector towards the centroid of the perceived other agents (of their
+        nearest images on a torus)."""
         xi, yi = self._me()
+        limit2 = self.perception * self.perception
         sx = 0.0
         sy = 0.0
-        for x, y in seen:
-            sx += x
-            sy += y
-        return unit_or_zero(sx / len(seen) - xi, sy / len(seen) - yi)
+        count = 0
+        for x, y in self.blackboard.others:
+            x, y = float(x), float(y)
+            dx = image(xi - x, self.period, 0)
+            dy = image(yi - y, self.period, 1)
+            if dx * dx + dy * dy <= limit2:
+                # the simulator's sums: the position itself, or its image (xi - dx)
+                sx += x if self.period is None else xi - dx
+                sy += y if self.period is None else yi - dy
+                count += 1
+        if not count:
+            return 0.0, 0.0
+        return unit_or_zero(sx / count - xi, sy / count - yi)
 
 
 class Aggregation(SwarmAction):
@@ -135,19 +180,7 @@ class Separation(SwarmAction):
     action = "separation"
 
     def vector(self) -> Point:
-        xi, yi = self._me()
-        limit2 = self.sensing * self.sensing
-        sx = 0.0
-        sy = 0.0
-        for x, y in self.blackboard.others:
-            dx = xi - float(x)
-            dy = yi - float(y)
-            d2 = dx * dx + dy * dy
-            if d2 <= limit2 and d2 >= COINCIDENT * COINCIDENT:
-                d = math.sqrt(d2)
-                sx += dx / d
-                sy += dy / d
-        return unit_or_zero(sx, sy)
+        return separation_vector(self._me(), self.blackboard.others, self.sensing, self.period)
 
 
 class Clustering(SwarmAction):
@@ -156,12 +189,9 @@ class Clustering(SwarmAction):
     action = "clustering"
 
     def vector(self) -> Point:
-        xi, yi = self._me()
         best = math.inf
         bx = by = 0.0
-        for x, y in self._perceived():
-            dx = x - xi
-            dy = y - yi
+        for dx, dy in self._perceived():
             d2 = dx * dx + dy * dy
             if d2 < best:
                 best, bx, by = d2, dx, dy
