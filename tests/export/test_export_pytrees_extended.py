@@ -193,3 +193,13 @@ def test_nodes_are_py_trees_composites_and_behaviours():
     assert isinstance(seq, py_trees.composites.Sequence) and seq.memory is False
     assert [type(c).__name__ for c in seq.children] == ["Alone", "Random"]
     assert type(align).__name__ == "Alignment" and align.values == (2.0,)
+
+
+def test_a_node_without_a_behaviour_is_refused():
+    from swarmrules.errors import InputError
+    from swarmrules.export.pytrees import to_pytrees_script_extended
+    from swarmrules.trees.extended import ACT, SEQ, Node
+
+    tree = Node(SEQ, children=(Node(ACT, "flying", (1.0,)),))  # a node added to the grammar
+    with pytest.raises(InputError, match="no node 'flying'"):
+        to_pytrees_script_extended(tree)

@@ -16,12 +16,18 @@ import math
 from pathlib import Path
 
 from swarmrules.config import SimConfig
+from swarmrules.errors import InputError
 from swarmrules.export import pytrees_extended, pytrees_leaves
 from swarmrules.export._common import exportable
-from swarmrules.export.pytrees_extended import ExtendedController, build_extended
-from swarmrules.export.pytrees_leaves import NAMESPACE, SwarmController, build_controller
+from swarmrules.export.pytrees_extended import NODE_CLASSES, ExtendedController, build_extended
+from swarmrules.export.pytrees_leaves import (
+    LEAF_CLASSES,
+    NAMESPACE,
+    SwarmController,
+    build_controller,
+)
 from swarmrules.trees import Tree
-from swarmrules.trees.extended import SEQ, Node
+from swarmrules.trees.extended import ACT, COND, SEQ, Node
 
 __all__ = [
     "build_pytrees",
@@ -165,7 +171,9 @@ def to_pytrees_script(tree: Tree, sensing: Sensing = None, robot: dict | None = 
 # ---------------------------------------------------------------- the extended grammar
 def node_spec(node: Node) -> list:
     """The nested list ``pytrees_extended.build_node`` takes: ``[kind, *children]`` or
-    ``[name, *params]``."""
+    ``[name, *params]``. InputError for a node that has no py_trees behaviour."""
+    if node.kind in (ACT, COND) and node.name not in NODE_CLASSES | LEAF_CLASSES:
+        raise InputError(f"the py_trees export has no node {node.name!r} yet")
     if node.children:
         return ["sequence" if node.kind == SEQ else "fallback", *map(node_spec, node.children)]
     return [node.name, *node.params]
