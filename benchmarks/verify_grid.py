@@ -29,6 +29,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from swarmrules.config import SimConfig  # noqa: E402
+from swarmrules.metrics import close, pairs  # noqa: E402
 from swarmrules.metrics import kernels as metric_kernels  # noqa: E402
 from swarmrules.simulation import kernels as sim_kernels  # noqa: E402
 from swarmrules.simulation.simulate import _kernel_params  # noqa: E402
@@ -74,6 +75,27 @@ def _metrics(traj: np.ndarray, cfg: SimConfig, by_frame: bool | None) -> np.ndar
     return out
 
 
+def _close_equal(traj: np.ndarray, cfg: SimConfig) -> bool:
+    """The close pairs of beta_index by groups (``close.close_pairs``, used from
+    ``GROUPS_MIN`` agents) equal the pass over all pairs, on any swarm size, at the
+    metrics' own threshold (frame 0's mean pair distance)."""
+    frames, agents = traj.shape[:2]
+    fp = metric_kernels.padded_frames(frames)
+    rows = np.pad(traj, ((0, fp - frames), (0, 0), (0, 0)), mode="edge").transpose(1, 0, 2)
+    x, y = np.ascontiguousarray(rows[..., 0]), np.ascontiguousarray(rows[..., 1])
+    i, j = np.triu_indices(agents, 1)
+    d = traj[0, j] - traj[0, i]
+    if cfg.period is not None:
+        d -= np.array(cfg.period) * np.floor(d / np.array(cfg.period) + 0.5)
+    beta2 = metric_kernels.sq_bound_lt(np.sqrt((d**2).sum(-1)).mean()) if agents > 1 else 0.0
+    counts = []
+    for kernel in (pairs.close_pairs, close.close_pairs):
+        out = np.zeros(fp)
+        kernel(x, y, agents, fp, beta2, out, cfg.period)
+        counts.append(out)
+    return np.array_equal(*counts)
+
+
 def _points(rng: np.random.Generator, k: int) -> tuple[np.ndarray, SimConfig]:
     """A trajectory of random or lattice points (exact ties) for the metrics alone."""
     agents = int(rng.choice(SIZES))
@@ -91,7 +113,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0, help="seed of the cases (default 0)")
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
-    same_sim = same_met = same_pts = 0
+    same_sim = same_met = same_pts = same_close = 0
     sizes = []
     start = time.perf_counter()
     for k in range(args.cases):
@@ -107,13 +129,15 @@ def main() -> None:
         same_met += np.array_equal(_metrics(runs[0], cfg, None), _metrics(runs[0], cfg, True))
         pos, pcfg = _points(rng, k)
         same_pts += np.array_equal(_metrics(pos, pcfg, None), _metrics(pos, pcfg, True))
+        same_close += _close_equal(runs[0], cfg) + _close_equal(pos, pcfg)
     n = args.cases
     print(f"trajectories: {same_sim} of {n} cases bit for bit equal, cell lists vs brute force")
     print(f"their nine metric channels: {same_met} of {n} equal, frame by frame vs all at once")
     print(f"metrics of random and lattice points: {same_pts} of {n} equal")
+    print(f"close pairs by groups against all pairs: {same_close} of {2 * n} equal")
     print(f"(agents {min(sizes)}-{max(sizes)}, walls and tori, seed {args.seed}, "
           f"{time.perf_counter() - start:.0f} s)")  # fmt: skip
-    sys.exit(0 if same_sim == same_met == same_pts == n else 1)
+    sys.exit(0 if same_sim == same_met == same_pts == n and same_close == 2 * n else 1)
 
 
 if __name__ == "__main__":

@@ -44,6 +44,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from swarmrules.metrics.close import close_pairs as grouped_close_pairs
 from swarmrules.metrics.pairs import MODE_SHIFT, PAIR_SHIFT, close_pairs, image, pair_pass
 
 __all__ = [
@@ -64,6 +65,7 @@ LANES = 8  # frames are padded to a multiple of this (one AVX-512 vector of floa
 # n (n - 1) / 2 < PAIR_SHIFT (2**26), so the packed pair counts stay exact.
 MAX_AGENTS = 10_000
 PAIRS_MIN = 500  # from this many agents the pairwise pass goes frame by frame (pairs.py)
+GROUPS_MIN = 4000  # ... and the close pairs by groups and blocks of frames (close.py)
 CHUNK = 16  # trajectories per prange task (one scratch allocation each) ...
 CHUNK_AGENTS = 100  # ... of fewer agents; bigger ones one per task, so that a small
 # batch (the verdict's 20 runs) is shared evenly between the cores
@@ -342,7 +344,10 @@ def trajectory_metrics(
             for i in range(n):
                 NN[i, t] = NN[i, frames - 1]
                 MC[i, t] = MC[i, frames - 1]
-        close_pairs(X, Y, n, fp, beta2, pairs, period)
+        if n >= GROUPS_MIN:
+            grouped_close_pairs(X, Y, n, fp, beta2, pairs, period)
+        else:
+            close_pairs(X, Y, n, fp, beta2, pairs, period)
     for i in range(n if by_frame is None else 0):
         xi = X[i]
         yi = Y[i]

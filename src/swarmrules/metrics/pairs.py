@@ -13,11 +13,12 @@ pairs that cannot matter:
 * mode counts (others within the open window ``w`` along one axis): the agents sorted
   by that coordinate; those clearly inside the window are counted by their ranks, those
   within a rounding margin of its edges get the exact test;
+* mode counts: the sorted order is kept from frame to frame (an insertion sort from
+  the previous frame's order; counts do not depend on how ties are ordered);
 * close pairs (closer than the first frame's mean pair distance, about half the swarm's
-  size) stay a pass over all pairs, vectorised over frames (``close_pairs``): exact
-  counts within so large a radius cost about N^1.5 by cells (the pairs near the
-  threshold must be tested one by one), which at 10,000 agents was still slower than
-  the vectorised pass at about 0.4 ns per pair and frame.
+  size): below ``GROUPS_MIN`` agents a pass over all pairs, vectorised over frames
+  (``close_pairs``), from there by groups and blocks of frames (``metrics.close``);
+* a frame that repeats the previous one exactly (a swarm at rest) copies its counts.
 
 "Clearly" means beyond a margin of 1e-9 relative to the coordinates, some million times
 the rounding error of the exact tests (docs/model.md, "Big swarms").
@@ -149,15 +150,17 @@ def _nearest_and_close(xr, yr, xs, ys, i, n, sense2, geo, head, links, period):
 
 
 @numba.njit(cache=True)
-def _window_counts(raw, u, n, w, length, margin, counts, s_ext, p_ext):
+def _window_counts(raw, u, n, w, length, margin, counts, s_ext, p_ext, order):
     """counts[i]: how many agents j (i itself included) have |image(raw_j - raw_i)| < w,
     from the coordinates ``u`` (wrapped onto [0, length) on a torus, length 0 with walls)
     sorted: ranks count those clearly inside the window, the exact test decides those
     within ``margin`` of its edges. False (nothing written) when the window is too small
-    or too wide for that (then the caller tests every pair)."""
+    or too wide for that (then the caller tests every pair). ``order`` holds the agents
+    sorted by the previous frame's ``u`` (or -1 first): the counts do not depend on how
+    ties are ordered, so it is sorted again from there."""
     if not w > 2.0 * margin or (length > 0.0 and not w + margin < 0.5 * length):
         return False
-    order = np.argsort(u[:n], kind="mergesort")
+    _resort(u, order, n)
     copies = 1 if length == 0.0 else 3
     for c in range(copies):
         shift = 0.0 if copies == 1 else (c - 1) * length
@@ -185,6 +188,28 @@ def _window_counts(raw, u, n, w, length, margin, counts, s_ext, p_ext):
             count += _in_window(raw, i, p_ext[q], w, length)
         counts[i] = count
     return True
+
+
+@numba.njit(cache=True)
+def _resort(u, order, n):
+    """Sort ``order`` by u (ties in any order): an insertion sort from the previous
+    frame's order, which agents moving a step leave almost sorted, or a full sort on
+    the first frame or when the insertion sort would shift more than 8n agents."""
+    moved = 0 if order[0] >= 0 else 8 * n + 1
+    k = 1
+    while k < n and moved <= 8 * n:
+        a = order[k]
+        v = u[a]
+        j = k - 1
+        while j >= 0 and u[order[j]] > v:
+            order[j + 1] = order[j]
+            j -= 1
+        order[j + 1] = a
+        moved += k - 1 - j
+        k += 1
+    if moved <= 8 * n:
+        return
+    order[:n] = np.argsort(u[:n], kind="mergesort")
 
 
 @numba.njit(cache=True, inline="always")
@@ -237,6 +262,15 @@ def close_pairs(X, Y, n, fp, beta2, pairs, period=None):
 
 
 @numba.njit(cache=True)
+def _same_frame(X, Y, t, n):
+    """Whether frame t repeats frame t - 1 exactly (a swarm at a fixed point)."""
+    i = 0
+    while i < n and X[i, t] == X[i, t - 1] and Y[i, t] == Y[i, t - 1]:
+        i += 1
+    return i == n
+
+
+@numba.njit(cache=True)
 def pair_pass(X, Y, n, frames, sense2, w, NN, MC, pairs, period=None):
     """For frames 0..frames-1 of the rows X, Y (agents x frames, canonical order): NN
     (agents x frames) the nearest squared distance, MC the packed mode counts, pairs
@@ -250,6 +284,8 @@ def pair_pass(X, Y, n, frames, sense2, w, NN, MC, pairs, period=None):
     cy = np.empty(n, dtype=np.int64)
     s_ext = np.empty(3 * n)
     p_ext = np.empty(3 * n, dtype=np.int64)
+    ox = np.full(n, -1, dtype=np.int64)  # agents by x, kept from frame to frame
+    oy = np.full(n, -1, dtype=np.int64)
     geo = np.zeros(cells.GEO_SIZE)
     head = np.empty(cells.max_cells(n), dtype=np.int64)
     links = np.empty((3, n), dtype=np.int64)
@@ -257,6 +293,12 @@ def pair_pass(X, Y, n, frames, sense2, w, NN, MC, pairs, period=None):
     lx = 0.0 if period is None else period[0]
     ly = 0.0 if period is None else period[1]
     for t in range(frames):
+        if t > 0 and _same_frame(X, Y, t, n):  # a swarm at rest: the same counts
+            pairs[t] = pairs[t - 1]
+            for i in range(n):
+                NN[i, t] = NN[i, t - 1]
+                MC[i, t] = MC[i, t - 1]
+            continue
         big = _frame_positions(X, Y, t, n, period, xr, yr, xs, ys)
         box = _frame_box(xs, ys, n, period)
         x0, y0, width, height = box
@@ -270,9 +312,9 @@ def pair_pass(X, Y, n, frames, sense2, w, NN, MC, pairs, period=None):
             close += near
         pairs[t] = close
         margin = _MARGIN * (big + lx + ly + w)
-        if not _window_counts(xr, xs, n, w, lx, margin, cx, s_ext, p_ext):
+        if not _window_counts(xr, xs, n, w, lx, margin, cx, s_ext, p_ext, ox):
             _window_counts_brute(xr, n, w, lx, cx)
-        if not _window_counts(yr, ys, n, w, ly, margin, cy, s_ext, p_ext):
+        if not _window_counts(yr, ys, n, w, ly, margin, cy, s_ext, p_ext, oy):
             _window_counts_brute(yr, n, w, ly, cy)
         for i in range(n):
             MC[i, t] = cx[i] + MODE_SHIFT * cy[i]
