@@ -147,3 +147,17 @@ def test_distances_count_steps_of_speed_times_tick():
     s = math.sqrt(0.5)
     assert fast[0, 1, 0] == pytest.approx([2 + s, 2 + s])
     assert slow[0, 1, 0] == pytest.approx([2.0, 2.5])
+
+
+def test_inertia_keeps_a_share_of_the_last_step():
+    # heading east at 1 m per tick; north-east with inertia[0.5]: half the last step plus
+    # half a full step north-east; alone, inertia coasts, and stop stops it
+    s = math.sqrt(0.5)
+    init = [[2.0, 2.0]]
+    trees = ["sequence(north_east, inertia[0.5])", "inertia[0.5]", "sequence(stop, inertia[0.9])"]
+    out = run(trees, init, [0.0], 2)
+    first = np.array([0.5 + 0.5 * s, 0.5 * s])
+    assert out[0, 1, 0] == pytest.approx(init[0] + first)
+    assert out[0, 2, 0] == pytest.approx(init[0] + first + 0.5 * first + [0.5 * s, 0.5 * s])
+    assert out[1, 1, 0] == pytest.approx([2.5, 2.0]) and out[1, 2, 0] == pytest.approx([2.75, 2.0])
+    assert np.array_equal(out[2, 2, 0], init[0])

@@ -7,10 +7,11 @@ the distance moved in one tick; ``k``; angles ``a`` / ``t`` / ``e`` in degrees),
 declared in ``<TreeNodesModel>``
 (``<Condition>`` or ``<Action>``, with every port typed and documented). Vector actions
 add their unit vector to ``{desired}`` as in the paper export; ``Stop`` sets ``{stop}``;
-``LimitTurn`` lowers ``{max_turn}``; ``Noise`` raises ``{noise}``. The host resets the
-four before each tick, then moves a full step along ``desired`` unless ``stop`` is set or
-it is shorter than 1e-9, turned by a uniform angle within +-noise/2, then to at most
-``max_turn`` from the heading (docs/model.md, "A tick").
+``LimitTurn`` lowers ``{max_turn}``; ``Noise`` and ``Inertia`` raise ``{noise}`` and
+``{inertia}``. The host resets the five before each tick, then moves a full step along
+``desired`` unless ``stop`` is set or it is shorter than 1e-9, turned by a uniform angle
+within +-noise/2, then to at most ``max_turn`` from the heading; with inertia it moves
+inertia x its last step + (1 - inertia) x that (docs/model.md, "A tick").
 """
 
 from __future__ import annotations
@@ -38,11 +39,13 @@ _PORT_HELP = {
     "a": ("double", "angle (degrees)"),
     "t": ("double", "the largest turn per tick (degrees)"),
     "e": ("double", "noise width (degrees): a uniform turn within +-e/2"),
+    "m": ("double", "the share of the last step kept (inertia)"),
 }
 _MODIFIER_PORTS = {
     "stop": ("output_port", "stop", "bool", "set: the agent does not move this tick"),
     "limit_turn": ("inout_port", "max_turn", "double", "lowered to t: the turn bound"),
     "noise": ("inout_port", "noise", "double", "raised to e: the noise width"),
+    "inertia": ("inout_port", "inertia", "double", "raised to m: the share kept"),
 }
 
 

@@ -35,7 +35,7 @@ __all__ = [
 
 N_EXT_ACTIONS = len(EXT_ACTIONS)
 _SEQ, _FB, _ACT, _COND = 0, 1, 2, 3
-_ALIGN, _COHESION, _SEP_WITHIN, _KEEP, _STOP, _WALLS, _TURN, _NOISE = range(9, 17)
+_ALIGN, _COHESION, _SEP_WITHIN, _KEEP, _STOP, _WALLS, _TURN, _NOISE, _INERTIA = range(9, 18)
 _NEAR, _AT_LEAST, _ALONE, _NEAR_WALL, _MISALIGNED = range(5)
 _MOVED = 1e-3  # a step shorter than this fraction of a full step does not set the heading
 _MAX_DEPTH = 64
@@ -158,8 +158,8 @@ def _action_vector(code, p0, xs, ys, hx, hy, n, i, width, height, period):
 def _tick_tree(nodes, size, i, xs, ys, hx, hy, n, width, height, period, counts, ext, stack):
     """Tick agent i's tree: paper action counts into ``counts`` (N_EXT_ACTIONS,), the sum
     of the new vector actions into ext[0:2], whether any ran into ext[2], stop into
-    ext[3], the smallest turn bound into ext[4] (inf: none) and the widest noise into
-    ext[5] (0: none)."""
+    ext[3], the smallest turn bound into ext[4] (inf: none), the widest noise into
+    ext[5] (0: none) and the largest share of the last step kept (inertia) into ext[6]."""
     counts[:] = 0
     ext[0] = 0.0
     ext[1] = 0.0
@@ -167,6 +167,7 @@ def _tick_tree(nodes, size, i, xs, ys, hx, hy, n, width, height, period, counts,
     ext[3] = 0.0
     ext[4] = np.inf
     ext[5] = 0.0
+    ext[6] = 0.0
     depth = 0
     pos = 0
     while True:
@@ -189,6 +190,8 @@ def _tick_tree(nodes, size, i, xs, ys, hx, hy, n, width, height, period, counts,
                 ext[4] = min(ext[4], p0)
             elif code == _NOISE:
                 ext[5] = max(ext[5], p0)
+            elif code == _INERTIA:
+                ext[6] = max(ext[6], p0)
             elif code >= _ALIGN:
                 ax, ay = _action_vector(code, p0, xs, ys, hx, hy, n, i, width, height, period)
                 ext[0] += ax
@@ -297,7 +300,11 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
     lanes = np.zeros((3, m))
     hints = np.full((2, n), -1, dtype=np.int64)
     counts = np.zeros((n, N_EXT_ACTIONS), dtype=np.int64)
-    ext = np.zeros((n, 6))
+    ext = np.zeros((n, 7))
+    # each agent's last displacement (inertia's state): a full step along its heading
+    # at the start
+    lx = heading0[:, 0] * (speed * tick)
+    ly = heading0[:, 1] * (speed * tick)
     stack = np.zeros(_MAX_DEPTH, dtype=np.int64)
     d_sense2 = d_sense * d_sense
     perc2 = perception * perception
@@ -358,6 +365,10 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
                     ux, uy = _turn(hx[i], hy[i], ux, uy, ext[i, 4])
                 dx = (speed * ux) * tick
                 dy = (speed * uy) * tick
+            if ext[i, 6] > 0.0 and ext[i, 3] == 0.0:  # inertia: keep a share of the last step
+                keep = ext[i, 6]
+                dx = keep * lx[i] + (1.0 - keep) * dx
+                dy = keep * ly[i] + (1.0 - keep) * dy
             keys[i] = _image(xs[i] - gx, period, 0) * dx + _image(ys[i] - gy, period, 1) * dy
             if period is None:
                 dest[0, i] = min(max(xs[i] + dx, lo), hi_x)
@@ -377,6 +388,8 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
             dy = _image(cur[i, 1] - prev[i, 1], period, 1)
             step = math.sqrt(dx * dx + dy * dy)
             same &= (cur[i, 0] == prev[i, 0]) & (cur[i, 1] == prev[i, 1])
+            lx[i] = dx
+            ly[i] = dy
             if step > _MOVED * speed * tick:
                 hx[i] = dx / step
                 hy[i] = dy / step

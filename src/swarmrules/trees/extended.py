@@ -29,6 +29,7 @@ __all__ = [
     "COUNTS",
     "ANGLES",
     "NOISES",
+    "MOMENTA",
     "STOCHASTIC",
     "SEQ",
     "FB",
@@ -54,6 +55,7 @@ COUNTS = (2, 3, 5)
 ANGLES = (45.0, 90.0)
 TURNS = (22.5, 45.0, 90.0)
 NOISES = (15.0, 30.0, 60.0, 120.0)
+MOMENTA = (0.5, 0.75, 0.9)  # inertia: the share of the last step kept
 
 # Action codes: the paper's nine keep theirs (0..8); each further action names the kinds
 # of its parameters ("d" distance, "a" angle).
@@ -66,6 +68,7 @@ EXT_ACTIONS: tuple[str, ...] = ACTIONS + (
     "avoid_walls",
     "limit_turn",
     "noise",
+    "inertia",
 )
 ACTION_PARAMS: dict[str, tuple[str, ...]] = {name: () for name in ACTIONS} | {
     "alignment": ("d",),
@@ -76,6 +79,7 @@ ACTION_PARAMS: dict[str, tuple[str, ...]] = {name: () for name in ACTIONS} | {
     "avoid_walls": ("d",),
     "limit_turn": ("t",),
     "noise": ("e",),
+    "inertia": ("m",),
 }
 CONDITIONS: tuple[str, ...] = (
     "neighbour_within",
@@ -91,10 +95,10 @@ CONDITION_PARAMS: dict[str, tuple[str, ...]] = {
     "near_wall": ("d",),
     "misaligned": ("a", "d"),
 }
-_CHOICES = {"d": DISTANCES, "k": COUNTS, "a": ANGLES, "t": TURNS, "e": NOISES}
+_CHOICES = {"d": DISTANCES, "k": COUNTS, "a": ANGLES, "t": TURNS, "e": NOISES, "m": MOMENTA}
 # Actions that change how the agent moves rather than adding a vector: executing one
 # twice in a tick is executing it once.
-MODIFIERS = ("stop", "limit_turn", "noise")
+MODIFIERS = ("stop", "limit_turn", "noise", "inertia")
 # Leaves that read the random heading stream: a tree holding one is run several times.
 STOCHASTIC = ("random", "noise")
 
