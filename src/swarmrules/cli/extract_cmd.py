@@ -33,8 +33,9 @@ from swarmrules.export.extended import to_btcpp_extended, to_dot_extended
 from swarmrules.observation import atomic_write, detect_format, locked_folder, write_trajectory
 from swarmrules.observation.formats import WORLD_NUMBERS, npz_shape
 from swarmrules.report import assess, write_report
+from swarmrules.report.confidence import check_seeds
 from swarmrules.report.extended import assess_extended
-from swarmrules.report.html import FIGURES
+from swarmrules.report.html import EXTENDED_FIGURES
 from swarmrules.search.extended import extract_extended, parse_library
 from swarmrules.search.extract import first_batch
 from swarmrules.search.gp import GPConfig
@@ -157,11 +158,12 @@ def search_config(args: argparse.Namespace, *, video: bool = False) -> SearchCon
 
 OUTPUT_FILES = ("result.json", "observation.npz", "tracked.npz", "report.html")
 OUTPUT_FILES += ("controller.xml", "tree.dot")  # the extended grammar
-OUTPUT_FILES += tuple(f"{name}.png" for name in FIGURES)
+OUTPUT_FILES += tuple(f"{name}.png" for name in EXTENDED_FIGURES)
 
 
 def run(args: argparse.Namespace) -> int:
     args.grammar = grammar(args)
+    check_seeds(args.confidence_seeds)  # refused before the search, not after it
     video = Path(args.input).is_file() and detect_format(args.input) == "video"
     search = search_config(args, video=video)
     if not args.output:
@@ -269,6 +271,7 @@ def _run_paper(args, search: SearchConfig, traj, given):
         warn(w)
     judged = _verdict_bar(args, assess, result, obs)
     record = {"grammar": "paper"} | result.to_dict(top=args.top)
+    record["paper_tree"] = record["tree"]  # as the extended grammar's record says it
     record["timings"] = {"infer_world": found.infer_seconds, "total": result.seconds}
     return record, judged, found.world
 
