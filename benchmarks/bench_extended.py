@@ -13,9 +13,8 @@ writes one JSON line per target.
 search instead: the issue's "a swarm that follows the paper's grammar still gets the
 paper's tree".
 
-Peer models (``--peer vicsek`` / ``--peer boids``): textbook Vicsek alignment (reflecting
-walls) and Reynolds boids loops written here, independent of the simulator, extracted
-under the paper grammar and the extended grammar; prints each chosen tree and its score.
+Peer models (other people's swarms, and textbook Vicsek and boids with walls) are in
+``benchmarks/bench_peers.py``.
 """
 
 from __future__ import annotations
@@ -31,7 +30,6 @@ import numpy as np
 
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.observation import Trajectory
-from swarmrules.search import extract
 from swarmrules.search.extended import extract_extended
 from swarmrules.search.gp import GPConfig
 from swarmrules.simulation import draw_headings, random_initial_positions
@@ -156,79 +154,6 @@ def run_targets(args) -> int:
     return 0
 
 
-# ----------------------------------------------------------------------- peer models
-def vicsek(seed: int, agents=20, ticks=100, arena=8.0, radius=1.0, noise=0.5, speed=0.3):
-    """Textbook Vicsek (2D, reflecting walls): each tick a heading is the mean heading of
-    the agents within ``radius`` (its own included) plus uniform noise in
-    [-noise/2, noise/2]; positions move ``speed`` along it; a wall reflects."""
-    rng = np.random.default_rng(seed)
-    pos = rng.uniform(0.25, arena - 0.25, (agents, 2))
-    theta = rng.uniform(-math.pi, math.pi, agents)
-    frames = [pos.copy()]
-    for _ in range(ticks):
-        d = np.linalg.norm(pos[:, None] - pos[None], axis=-1) <= radius
-        mean = np.arctan2((d * np.sin(theta)[None]).sum(1), (d * np.cos(theta)[None]).sum(1))
-        theta = mean + rng.uniform(-noise / 2, noise / 2, agents)
-        pos = pos + speed * np.stack([np.cos(theta), np.sin(theta)], 1)
-        for axis in (0, 1):
-            low, high = pos[:, axis] < 0.25, pos[:, axis] > arena - 0.25
-            pos[low, axis] = 0.5 - pos[low, axis]
-            pos[high, axis] = 2 * (arena - 0.25) - pos[high, axis]
-            flip = low | high
-            if axis == 0:
-                theta[flip] = math.pi - theta[flip]
-            else:
-                theta[flip] = -theta[flip]
-        frames.append(pos.copy())
-    return np.stack(frames)
-
-
-def boids(seed: int, agents=20, ticks=100, arena=8.0, speed=0.3):
-    """Textbook Reynolds boids with walls: velocity += cohesion (towards the centroid of
-    the flockmates within 2) + alignment (their mean velocity) + separation (away from
-    those within 0.6) + a push off the walls within 1; speed clamped to ``speed``."""
-    rng = np.random.default_rng(seed)
-    pos = rng.uniform(0.5, arena - 0.5, (agents, 2))
-    vel = rng.normal(0, speed, (agents, 2))
-    frames = [pos.copy()]
-    for _ in range(ticks):
-        off = pos[None] - pos[:, None]
-        dist = np.linalg.norm(off, axis=-1) + np.eye(agents) * 1e9
-        near = dist < 2.0
-        close = dist < 0.6
-        n = np.maximum(near.sum(1, keepdims=True), 1)
-        cohesion = (near[..., None] * off).sum(1) / n
-        align = (near[..., None] * vel[None]).sum(1) / n - vel
-        separate = -(close[..., None] * off / dist[..., None] ** 2).sum(1)
-        wall = (pos < 1.0) * 1.0 - (pos > arena - 1.0) * 1.0
-        vel = vel + 0.05 * cohesion + 0.1 * align + 0.1 * separate + 0.2 * wall
-        s = np.linalg.norm(vel, axis=1, keepdims=True)
-        vel = np.where(s > speed, vel * speed / np.maximum(s, 1e-12), vel)
-        pos = np.clip(pos + vel, 0.25, arena - 0.25)
-        frames.append(pos.copy())
-    return np.stack(frames)
-
-
-def run_peer(args) -> int:
-    model = {"vicsek": vicsek, "boids": boids}[args.peer]
-    pos = model(args.seed)
-    step = 0.3  # the models' speed per tick: the simulator moves this far per tick
-    cfg = SimConfig(agents=pos.shape[1], ticks=pos.shape[0] - 1, speed=step)
-    obs = Trajectory(positions=pos, dt=1.0, arena=(8.0, 8.0))
-    t0 = time.perf_counter()
-    paper = extract(obs, SearchConfig(seed=0), cfg)
-    t1 = time.perf_counter()
-    gp = gp_config(args)
-    ext = extract_extended(obs, SearchConfig(seed=0), cfg, gp)
-    t2 = time.perf_counter()
-    paper_ext = extract_extended(obs, SearchConfig(seed=0), cfg, gp, paper_only=True)
-    print(f"{args.peer}: paper grammar {paper.tree.text} ({t1 - t0:.1f} s)")
-    print(f"  extended grammar: {ext.tree.text}, score {ext.fitness:.3f} ({t2 - t1:.1f} s)")
-    print(f"  paper trees under the same score: {paper_ext.tree.text}, {paper_ext.fitness:.3f}")
-    print(f"  score ratio paper/extended: {paper_ext.fitness / max(ext.fitness, 1e-12):.2f}")
-    return 0
-
-
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--targets", type=int, default=50)
@@ -241,13 +166,12 @@ def main(argv=None) -> int:
     p.add_argument(
         "--polish", type=int, help="steepest-descent starts (0: none; default: the search's)"
     )
-    p.add_argument("--peer", choices=("vicsek", "boids"))
     p.add_argument(
         "--paper", action="store_true", help="3-leaf paper targets instead of extended ones"
     )
     p.add_argument("-o", "--output")
     args = p.parse_args(argv)
-    return run_peer(args) if args.peer else run_targets(args)
+    return run_targets(args)
 
 
 if __name__ == "__main__":
