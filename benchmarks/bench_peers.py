@@ -21,6 +21,13 @@ extended tree, fidelity ratio and level; paper tree, ratio, level).
 
     nice -n 5 .venv/bin/python benchmarks/bench_peers.py -o runs/peers
     nice -n 5 .venv/bin/python benchmarks/bench_peers.py --peers pyvicsek,boids
+
+``--own-rules``: no search; each peer's own update rule written as trees of the extended
+grammar (on its parameter grid, and with the peer's exact ranges and noise where they
+fall between grid values) and judged by the fidelity, over 3-tick windows as the search
+scores (``window 3``) and as free runs from frame 1 to the end (``window none``), with
+64 runs and a normaliser fixed by every paper Sequence of 1-2 leaves: what the grammar
+can express, apart from what the search finds.
 """
 
 from __future__ import annotations
@@ -38,8 +45,17 @@ from pathlib import Path
 
 import numpy as np
 
-from swarmrules.observation import Trajectory, write_csv_long
+from swarmrules.config import SearchConfig
+from swarmrules.metrics.motion import ALL_CHANNELS
+from swarmrules.observation import Trajectory, read_trajectory, write_csv_long
+from swarmrules.report.fidelity import fidelity
+from swarmrules.search.extended import build_ext_evaluator, paper_seeds
+from swarmrules.search.extract import _streams
+from swarmrules.trees import ACTIONS
+from swarmrules.trees.extended import ACT, COND, CONDITIONS, SEQ, Node
 from swarmrules.video import reference_data
+from swarmrules.world import infer_world
+from swarmrules.world.model import given_by_file, to_model
 
 
 # ----------------------------------------------------------------------- our peers
@@ -163,12 +179,19 @@ def _extract(csv: Path, fps: float, grammar: str, out: Path, extra: list[str]) -
     }
 
 
-def run_peer(name: str, seed: int, folder: Path, extra: list[str]) -> dict:
+def write_peer(name: str, seed: int, folder: Path) -> tuple[Path, np.ndarray]:
+    """The peer's run as ``folder/NAME.csv`` (frame,id,x,y; no frame time, no arena)."""
     peer = PEERS[name]
     pos = peer.run(seed)
     csv = folder / f"{name}.csv"
     extent = tuple(float(v) for v in np.ptp(pos, axis=(0, 1)))  # not written: a CSV has none
     write_csv_long(Trajectory(positions=pos, dt=1.0 / peer.fps, arena=extent), csv)
+    return csv, pos
+
+
+def run_peer(name: str, seed: int, folder: Path, extra: list[str]) -> dict:
+    peer = PEERS[name]
+    csv, pos = write_peer(name, seed, folder)
     out = {"peer": name, "what": peer.what, "frame_time": 1.0 / peer.fps}
     out |= {"frames": int(pos.shape[0]), "agents": int(pos.shape[1]), "seed": seed}
     for grammar in ("extended", "paper"):
@@ -197,11 +220,81 @@ def table(records: list[dict]) -> str:
     return "\n".join(rows)
 
 
+# ------------------------------------------------------------ the peers' own rules
+def _leaf(name: str, *params: float) -> Node:
+    """A leaf with any parameter values (off the grid too: ``leaf`` checks the grid)."""
+    return Node(COND if name in CONDITIONS else ACT, name, tuple(float(p) for p in params))
+
+
+def _seq(*spec) -> Node:
+    return Node(SEQ, children=tuple(_leaf(*leaf) for leaf in spec))
+
+
+_BOIDS = (("alignment", 16), ("cohesion", 16), ("separation_within", 4), ("avoid_walls", 4))
+_TEXTBOOK = (("alignment", 8), ("cohesion", 8), ("separation_within", 2), ("avoid_walls", 3))
+# each peer's rule in steps and degrees: its reach / step, its noise
+OWN_RULES = {
+    "pyvicsek": [  # mean heading (itself included) + 0.3 x a random unit vector
+        _seq(*[("alignment", 3)] * 3, ("random",)),
+        _seq(*[("alignment", 10 / 3)] * 3, ("random",)),
+    ],
+    "vicsekerel": [  # reach 10 steps, uniform noise 0.4 rad = 22.9 degrees
+        _seq(("alignment", 8), ("noise", 30)),
+        _seq(("alignment", 10), ("noise", 22.9)),
+    ],
+    "vicsek-walls": [  # reach 3.33 steps, uniform noise 0.5 rad = 28.6 degrees
+        _seq(("alignment", 3), ("noise", 30)),
+        _seq(("alignment", 10 / 3), ("noise", 28.6)),
+    ],
+    "boids": [  # visual range 15 steps, separation 4, margin 4
+        _seq(*_BOIDS, ("noise", 15)),
+        _seq(*_BOIDS, ("noise", 30), ("inertia", 0.75)),
+    ],
+    "boids-walls": [  # flockmates within 6.7 steps, separation 2, walls within 3.3
+        _seq(*_TEXTBOOK, ("noise", 15)),
+        _seq(*_TEXTBOOK, ("noise", 30), ("inertia", 0.75)),
+    ],
+}
+OWN_RULES["pyvicsek-walls"] = OWN_RULES["pyvicsek"]
+
+
+def model_observation(name: str, seed: int, folder: Path):
+    """The peer's CSV read and its world inferred as `extract` does: (obs, sim)."""
+    csv, _ = write_peer(name, seed, folder)
+    traj = read_trajectory(csv, fps=PEERS[name].fps)
+    world, ticked, _ = infer_world(traj, given_by_file(traj))
+    return to_model(world, ticked)
+
+
+def own_rules(name: str, seed: int, folder: Path, runs: int = 64) -> list[dict]:
+    obs, sim = model_observation(name, seed, folder)
+    out = []
+    for window in (3, None):
+        first = build_ext_evaluator(
+            obs, SearchConfig(seed=0), sim, _streams(0, 4), ALL_CHANNELS, window
+        )
+        first(paper_seeds(ACTIONS, 2))  # fixes the normaliser, as a search's first batch
+        ev = build_ext_evaluator(
+            obs, SearchConfig(seed=0, replicates=runs), sim, _streams(0, runs), ALL_CHANNELS,
+            window,
+        )  # fmt: skip
+        for tree in OWN_RULES[name]:
+            fid = fidelity(ev.observed, ev.simulate_metrics([tree])[0], first.norm, ALL_CHANNELS)
+            out.append(
+                {"peer": name, "tree": tree.text, "window": window, "ratio": fid.ratio,
+                 "level": fid.level, "typicality": fid.typicality,
+                 "not_reproduced": fid.not_reproduced}
+            )  # fmt: skip
+            print(json.dumps(out[-1]), flush=True)
+    return out
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--peers", default=",".join(PEERS), help="comma list (default: all)")
     p.add_argument("--seed", type=int, default=0, help="seed of the peer models (0)")
     p.add_argument("-o", "--output", help="folder for the CSVs, extractions and peers.jsonl")
+    p.add_argument("--own-rules", action="store_true", help="judge the peers' own rules")
     p.add_argument("extract_args", nargs="*", help="more options for extract, after --")
     args = p.parse_args(argv)
     names = [n.strip() for n in args.peers.split(",") if n.strip()]
@@ -212,6 +305,11 @@ def main(argv=None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(args.output or tmp)
         folder.mkdir(parents=True, exist_ok=True)
+        if args.own_rules:
+            rows = [r for name in names for r in own_rules(name, args.seed, folder)]
+            with open(folder / "own_rules.jsonl", "w") as f:
+                f.writelines(json.dumps(r) + "\n" for r in rows)
+            return 0
         for name in names:
             records.append(run_peer(name, args.seed, folder, args.extract_args))
             print(json.dumps(records[-1]), flush=True)
