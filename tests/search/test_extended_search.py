@@ -20,7 +20,7 @@ from swarmrules.search.gp import GPConfig, mutate_node, neighbours, replace_at, 
 from swarmrules.simulation import random_initial_positions, simulate_trees
 from swarmrules.simulation.extended import simulate_nodes, unit_headings
 from swarmrules.trees import parse_tree
-from swarmrules.trees.extended import canonical, parse_node, random_node
+from swarmrules.trees.extended import DISTANCES, canonical, parse_node, random_node
 
 
 def test_replace_at_counts_in_preorder():
@@ -84,10 +84,11 @@ def test_a_paper_swarm_gets_its_paper_tree(paper_swarm):
 
 
 def test_small_seeds_are_every_sequence_of_one_or_two_actions():
-    seeds = small_seeds(("north_east", "alignment"))  # 1 + 3 leaves
-    assert len(seeds) == 4 + 10  # four singles, every multiset of two
+    seeds = small_seeds(("north_east", "alignment"))  # 1 + one leaf per range
+    n = 1 + len(DISTANCES)
+    assert len(seeds) == n + n * (n + 1) // 2  # the singles, every multiset of two
     texts = {canonical(t).text for t in seeds}
-    assert len(texts) == 14
+    assert len(texts) == len(seeds)
     assert "sequence(alignment[1], alignment[4])" in texts
     assert "sequence(alignment[2], north_east)" in texts
 
