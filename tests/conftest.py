@@ -5,7 +5,7 @@ import fcntl
 import os
 
 import pytest
-from numba.core import caching
+from numba.core import caching, dispatcher, sigutils
 
 
 def _lock_numba_cache_saves() -> None:
@@ -29,7 +29,43 @@ def _lock_numba_cache_saves() -> None:
     caching.IndexDataCacheFile.save = locked_save
 
 
+_COMPILING: set[str] = set()  # the compile locks this process holds
+
+
+def _compile_each_function_once() -> None:
+    """Two xdist workers that need a kernel at the same moment would both compile it.
+    A lock per cached function makes the second wait and then load the first one's
+    cache entry (``Dispatcher.compile`` reads the disk cache before compiling). Locks are
+    taken caller before callee and the kernels do not recurse into each other, so there
+    is no cycle; a function's own nested compiles (another signature) re-enter."""
+    compile_ = dispatcher.Dispatcher.compile
+    if getattr(compile_, "locked", False):
+        return
+
+    def locked_compile(self, sig):
+        path = getattr(getattr(self, "_cache", None), "_cache_path", None)
+        args, _ = sigutils.normalize_signature(sig)
+        if path is None or self.overloads.get(tuple(args)) is not None:
+            return compile_(self, sig)
+        lock = os.path.join(path, f".{self._cache._cache_file._index_name}.lock")
+        if lock in _COMPILING:
+            return compile_(self, sig)
+        os.makedirs(path, exist_ok=True)
+        with open(lock, "a") as handle:
+            fcntl.flock(handle, fcntl.LOCK_EX)
+            _COMPILING.add(lock)
+            try:
+                return compile_(self, sig)
+            finally:
+                _COMPILING.discard(lock)
+                fcntl.flock(handle, fcntl.LOCK_UN)
+
+    locked_compile.locked = True
+    dispatcher.Dispatcher.compile = locked_compile
+
+
 _lock_numba_cache_saves()
+_compile_each_function_once()
 
 
 @pytest.fixture
