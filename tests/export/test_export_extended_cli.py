@@ -63,15 +63,16 @@ def test_result_json_carries_the_world_into_xml_and_script(cli, result_json, tmp
     seq = ET.fromstring(xml).find("BehaviorTree/Sequence")
     assert seq[0].tag == "Script" and seq[1].tag == "Fallback"
     assert seq[0].get("code") == (
-        "speed:=0.3; tick:=0.5; sensing:=0.1; radius:=0.05; scale:=0.2"
-    )  # 0.05 m radius / the model's 0.25: d = 1 is 0.2 m
+        "speed:=0.3; tick:=0.5; sensing:=0.1; radius:=0.05; scale:=0.15"
+    )  # a step is 0.3 m/s x 0.5 s: d = 1 is 0.15 m
     path = tmp_path / "controller.xml"
     path.write_text(xml)
     code, back, _ = cli("export", path, "--format", "json")  # the Script is no node
     assert code == 0 and parse_source_text(back).tree == TREE
     code, script, _ = cli("export", result_json, "--format", "pytrees")
-    assert "\nSPEED = 0.3\nTICK = 0.5\nSCALE = 0.2" in script
-    assert "\nARENA = (2.0, 2.0)\nPERIODIC = True\n" in script  # 10 model units x 0.2
+    assert "\nSPEED = 0.3\nTICK = 0.5\nSCALE = 0.15" in script
+    # 10 model units x 0.05 m radius / the model's 0.25
+    assert "\nARENA = (2.0, 2.0)\nPERIODIC = True\n" in script
     assert "\nSENSING = 0.2  #" in script  # 0.1 m edge to edge + 2 x 0.05 m
 
 

@@ -19,6 +19,8 @@ ATOL = 1e-12  # the paper actions are summed in tick order, the kernel's in a fi
 SUCCESS = py_trees.common.Status.SUCCESS
 WALLS = SimConfig(agents=9)
 TORUS = SimConfig(agents=9, boundary="periodic", arena=(6.0, 6.0))
+# a step of 0.35 x 2 = 0.7 m: the trees' distances are in steps
+SLOW = SimConfig(agents=9, speed=0.35, tick=2.0)
 # bodies too small to touch (separation's range kept): a tick's displacement is the step
 TINY = {"radius": 1e-9}
 
@@ -118,7 +120,7 @@ EVERY_NODE = [  # between them, every action, condition and modifier
 ]
 
 
-@pytest.mark.parametrize("config", [WALLS, TORUS], ids=["walls", "torus"])
+@pytest.mark.parametrize("config", [WALLS, TORUS, SLOW], ids=["walls", "torus", "slow"])
 @pytest.mark.parametrize("text", EVERY_NODE, ids=range(len(EVERY_NODE)))
 def test_every_node_type_matches_the_simulator_at_every_tick(text, config):
     steps, _ = ticks_compared(parse_node(text), config, seed=4)

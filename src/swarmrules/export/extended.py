@@ -38,7 +38,6 @@ from swarmrules.trees.extended import (
     Node,
     _number,
 )
-from swarmrules.world.model import MODEL_RADIUS
 
 __all__ = ["camel", "to_btcpp_extended", "to_dot_extended"]
 
@@ -100,12 +99,12 @@ def to_btcpp_extended(node: Node, robot: dict | None = None) -> str:
     """The tree as a BehaviorTree.CPP v4 XML document. ``robot`` (the observed world,
     ``World.robot_settings``) is written as a ``<Script name="world">`` first in a
     Sequence around the tree, setting ``speed``, ``tick``, ``sensing``, ``radius`` and
-    ``scale`` (the world's length per model unit, radius / 0.25: multiply ``d`` by it)."""
+    ``scale`` (the length of a step, speed x tick: ``d`` is in steps, multiply it by it)."""
     root = ET.Element("root", BTCPP_format="4", main_tree_to_execute=MAIN_TREE)
     root.append(ET.Comment(f" swarmrules controller (extended grammar): {node.text} "))
     bt = ET.SubElement(root, "BehaviorTree", ID=MAIN_TREE)
     if robot:
-        scale = float(robot["radius"]) / MODEL_RADIUS
+        scale = float(robot["speed"]) * float(robot["tick"])
         root.insert(1, ET.Comment(f" {world_comment(robot)}; d x {scale:.6g} in the world "))
         bt = ET.SubElement(bt, "Sequence")
         code = "; ".join(f"{k}:={robot[k]!r}" for k in WORLD_ENTRIES) + f"; scale:={scale!r}"

@@ -180,18 +180,22 @@ def node_spec(node: Node) -> list:
 
 
 def _world(sim: SimConfig | None, robot: dict | None) -> dict:
-    """The controller's world: its speed and tick, the scale from the tree's units (the
-    model's, radius 0.25) to the world's, the sensing ranges, arena and torus there."""
+    """The controller's world: its speed and tick, ``scale`` (the length of a step,
+    speed x tick, in the world's units: the tree's distances are in steps), and the
+    sensing ranges, arena and torus there (the model's lengths, radius 0.25, times
+    radius / 0.25)."""
     sim = sim or SimConfig()
-    scale = float(robot["radius"]) / sim.radius if robot else 1.0
+    length = float(robot["radius"]) / sim.radius if robot else 1.0
     sensing = float(robot["sensing"]) + 2 * float(robot["radius"]) if robot else None
-    arena = (sim.arena[0] * scale, sim.arena[1] * scale)
+    arena = (sim.arena[0] * length, sim.arena[1] * length)
+    speed = float(robot["speed"]) if robot else sim.speed
+    tick = float(robot["tick"]) if robot else sim.tick
     return {
-        "speed": float(robot["speed"]) if robot else sim.speed,
-        "tick": float(robot["tick"]) if robot else sim.tick,
-        "scale": scale,
-        "sensing": sim.sensing_distance * scale if sensing is None else sensing,
-        "perception": sim.perception_range * scale,
+        "speed": speed,
+        "tick": tick,
+        "scale": speed * tick,
+        "sensing": sim.sensing_distance * length if sensing is None else sensing,
+        "perception": sim.perception_range * length,
         "arena": arena,
         "period": None if sim.period is None else arena,
     }
@@ -207,9 +211,9 @@ def build_pytrees_extended(
 ) -> ExtendedController:
     """The extended tree as py_trees behaviours, run in the world of ``sim`` (default
     ``SimConfig()``), or of ``robot`` (the observed world's speed, tick, radius and
-    sensing, ``World.robot_settings``; the tree's distances, in model units, are scaled
-    by radius / 0.25). Tick it with ``controller.tick_agent(position, others, facing,
-    others_facing, heading)``."""
+    sensing, ``World.robot_settings``; the tree's distances, in steps, become d x speed
+    x tick there, the model's lengths radius / 0.25 times theirs). Tick it with
+    ``controller.tick_agent(position, others, facing, others_facing, heading)``."""
     return build_extended(node_spec(node), namespace=namespace, seed=seed, **_world(sim, robot))
 
 
@@ -219,7 +223,7 @@ _EXT_FOOTER = """
 TREE = {spec}
 SPEED = {speed}
 TICK = {tick}
-SCALE = {scale}  # world length units per unit of the tree's distances
+SCALE = {scale}  # the length of a step (SPEED x TICK): the tree's distances are in steps
 SENSING = {sensing}  # separation's centre distance
 PERCEPTION = {perception}
 ARENA = {arena}

@@ -5,9 +5,9 @@ the standard library, py_trees and ``pytrees_leaves``, because the exported scri
 a copy of both. A tree is built from a nested list, ``TREE``-style:
 ``["fallback", ["sequence", ["near_wall", 1.0], ["avoid_walls", 1.0]], ["alignment", 2.0]]``
 (a composite is its kind and its children; a leaf its name and parameters, distances in
-the tree's units, angles in degrees). Sequence is ``py_trees.composites.Sequence`` and
-Fallback ``py_trees.composites.Selector``, both memory=False; conditions return SUCCESS
-or FAILURE; actions always SUCCESS.
+steps, the distance moved in one tick, angles in degrees). Sequence is
+``py_trees.composites.Sequence`` and Fallback ``py_trees.composites.Selector``, both
+memory=False; conditions return SUCCESS or FAILURE; actions always SUCCESS.
 
 One tick for one agent (``ExtendedController.tick_agent`` does all but 4):
 
@@ -381,10 +381,10 @@ def build_node(
     period: Period = None,
     namespace: str = NAMESPACE,
 ) -> py_trees.behaviour.Behaviour:
-    """The behaviour of a nested-list tree. Its distances are multiplied by ``scale``
-    (the world's length per tree unit); ``sensing`` (separation's centre distance),
-    ``perception`` (of aggregation, dispersion, clustering), ``arena`` and ``period``
-    are in world units."""
+    """The behaviour of a nested-list tree. Its distances, in steps, are multiplied by
+    ``scale`` (the length of a step, speed x tick, as the simulator does); ``sensing``
+    (separation's centre distance), ``perception`` (of aggregation, dispersion,
+    clustering), ``arena`` and ``period`` are in world units."""
     kind, *rest = spec
     if kind in COMPOSITES:
         if not rest:
@@ -410,8 +410,10 @@ def build_node(
 def build_extended(
     spec: list, *, speed: float = 1.0, tick: float = 1.0, seed: int | None = None, **world
 ) -> ExtendedController:
-    """The controller of a nested-list tree (``build_node``'s ``world`` keywords); a
-    bare leaf is a one-leaf Sequence."""
+    """The controller of a nested-list tree (``build_node``'s ``world`` keywords; the
+    step length ``scale`` is speed x tick unless given); a bare leaf is a one-leaf
+    Sequence."""
+    world.setdefault("scale", speed * tick)
     if spec[0] not in COMPOSITES:
         spec = ["sequence", spec]
     root = build_node(spec, **world)
