@@ -27,40 +27,47 @@ TINY = {"radius": 1e-9}
 
 def run(tree, config, seed, ticks=12):
     """A real run (collisions included): frames (ticks + 1, N, 2), the heading state at
-    every frame (ticks + 1, N, 2) and random's angles (ticks, N)."""
+    every frame (ticks + 1, N, 2), random's angles (ticks, N) and each frame's last
+    displacement (inertia's state; a full step along the heading at frame 0)."""
     n = config.agents
     start = random_initial_positions(seed, n, config)
     angles = draw_headings(seed + 1, ticks, n)
     facing0 = unit_headings(np.random.default_rng(seed + 2).random(n) * 2 * math.pi)
     frames = simulate_nodes([tree], start[None], facing0[None], angles[None], config)[0]
-    facing = [facing0]
+    step = config.speed * config.tick
+    facing, last = [facing0], [facing0 * step]
     for t in range(ticks):
-        step = config.speed * config.tick
         moved, ok = step_headings(frames[t], frames[t + 1], step, config.period)
         facing.append(np.where(ok[:, None], moved, facing[-1]))
-    return frames, np.array(facing), angles
+        last.append(image(frames[t + 1] - frames[t], config))
+    return frames, np.array(facing), angles, np.array(last)
+
+
+def tiny(config):
+    """The world with bodies too small to touch, separation's centre distance kept."""
+    sensing = config.sensing_distance - 2 * TINY["radius"]
+    return dataclasses.replace(config, radius=TINY["radius"], sensing=sensing)
 
 
 def simulator_steps(tree, frame, facing, angles, config):
     """Every agent's step from this state, by the simulator: one tick with tiny bodies,
     as the displacement (minimum image) before the walls' clamp is undone below."""
-    tiny = dataclasses.replace(
-        config, radius=TINY["radius"], sensing=config.sensing_distance - 2 * TINY["radius"]
-    )
-    out = simulate_nodes([tree], frame[None], facing[None], angles[None, None], tiny)[0]
-    return out[1]
+    out = simulate_nodes([tree], frame[None], facing[None], angles[None, None], tiny(config))
+    return out[0, 1]
 
 
-def controller_positions(controller, frame, facing, angles, config):
+def controller_positions(controller, frame, facing, angles, config, last=None):
     """(statuses, the positions after every agent takes its step: clamped inside the
-    tiny bodies' walls, or wrapped on the torus)."""
+    tiny bodies' walls, or wrapped on the torus). ``last``: the agents' last
+    displacements (None: a full step along the heading, the simulator's start)."""
     statuses, out = [], []
     for i in range(len(frame)):
         others = np.delete(frame, i, axis=0)
         others_facing = np.delete(facing, i, axis=0)
         status, (dx, dy) = controller.tick_agent(
-            frame[i], others, facing[i], others_facing, angles[i]
-        )
+            frame[i], others, facing[i], others_facing, angles[i],
+            None if last is None else last[i],
+        )  # fmt: skip
         statuses.append(status == SUCCESS)
         x, y = frame[i, 0] + dx, frame[i, 1] + dy
         if config.period is None:
@@ -77,16 +84,39 @@ def image(d, config):
     return d - period * np.round(d / period)
 
 
-def ticks_compared(tree, config, seed):
+def untouched(frame, config):
+    """The agents off the walls and touching no other one in ``frame``: tiny bodies
+    still meet where agents clamped onto a wall slide along it or pile into a corner,
+    and the collision moves them; elsewhere two centres 2e-9 apart never happen."""
+    d = image(frame[:, None] - frame[None], config)
+    gap = np.sqrt((d**2).sum(axis=-1)) + np.eye(len(frame))
+    free = gap.min(axis=1) > 1e-6
+    if config.period is None:
+        lo, hi = TINY["radius"] + 1e-6, np.asarray(config.arena) - TINY["radius"] - 1e-6
+        free &= np.all((frame > lo) & (frame < hi), axis=1)
+    return free
+
+
+def ticks_compared(tree, config, seed, whole=False):
     """Compare the controller with the simulator at every tick of a run: (how many
-    steps were taken, whether the root's status differed between agents at a tick)."""
-    frames, facing, angles = run(tree, config, seed)
+    steps were taken, whether the root's status differed between agents at a tick).
+    Each tick of a real run is compared with one tick of the simulator from its state,
+    whose inertia starts from a full step along the heading; ``whole``: the run is the
+    tiny bodies' own, each tick compared with its next frame, inertia's state the real
+    last displacement (slowed, coasting, clamped at a wall)."""
+    frames, facing, angles, last = run(tree, tiny(config) if whole else config, seed)
     controller = build_pytrees_extended(tree, config)
     steps, mixed = 0, False
     for t in range(len(angles)):
-        expected = simulator_steps(tree, frames[t], facing[t], angles[t], config)
-        ok, got = controller_positions(controller, frames[t], facing[t], angles[t], config)
-        np.testing.assert_allclose(image(got - expected, config), 0.0, rtol=0, atol=ATOL)
+        if whole:
+            expected = frames[t + 1]
+        else:
+            expected = simulator_steps(tree, frames[t], facing[t], angles[t], config)
+        ok, got = controller_positions(
+            controller, frames[t], facing[t], angles[t], config, last[t] if whole else None
+        )
+        free = untouched(expected, config) if whole else slice(None)
+        np.testing.assert_allclose(image(got - expected, config)[free], 0.0, rtol=0, atol=ATOL)
         steps += int(np.sum(np.abs(image(expected - frames[t], config)) > 1e-9))
         mixed |= bool(ok.any() and not ok.all())
     return steps, mixed
@@ -95,7 +125,7 @@ def ticks_compared(tree, config, seed):
 @pytest.mark.parametrize("config", [WALLS, TORUS], ids=["walls", "torus"])
 def test_every_tick_of_random_trees_matches_the_simulator(config):
     """Six random trees with conditions whose agents move (depth <= 2, <= 6 nodes)."""
-    rng = np.random.default_rng(12)
+    rng = np.random.default_rng(15)  # 12 until noise and inertia joined the grammar
     done, mixed = 0, 0
     while done < 6:
         tree = random_node(rng, max_depth=2, max_size=6, condition_rate=0.5)
@@ -106,6 +136,24 @@ def test_every_tick_of_random_trees_matches_the_simulator(config):
             done += 1
             mixed += varied
     assert mixed >= 2  # some trees' conditions told agents apart
+
+
+@pytest.mark.parametrize("config", [WALLS, TORUS], ids=["walls", "torus"])
+def test_every_tick_of_runs_with_noise_and_inertia_matches_the_simulator(config):
+    """Six random trees holding noise or inertia, in runs of the simulator itself, so
+    that inertia's state is each agent's real last displacement."""
+    rng = np.random.default_rng(13)
+    done, kinds = 0, set()
+    while done < 6:
+        tree = random_node(rng, max_depth=2, max_size=6, condition_rate=0.35)
+        held = tree.names() & {"noise", "inertia"}
+        if not held:
+            continue
+        steps, _ = ticks_compared(tree, config, seed=done, whole=True)
+        if steps:
+            done += 1
+            kinds |= held
+    assert kinds == {"noise", "inertia"}
 
 
 EVERY_NODE = [  # between them, every action, condition and modifier
@@ -132,7 +180,7 @@ def test_conditions_decide_per_agent_as_in_the_simulator():
     others drift north-east (the simulator's run says which did what)."""
     tree = parse_node("fallback(sequence(neighbour_within[2], stop), north_east)")
     config = WALLS
-    frames, facing, angles = run(tree, config, seed=3, ticks=1)
+    frames, facing, angles, _ = run(tree, config, seed=3, ticks=1)
     expected = simulator_steps(tree, frames[0], facing[0], angles[0], config)
     statuses, got = controller_positions(
         build_pytrees_extended(tree, config), frames[0], facing[0], angles[0], config
@@ -205,3 +253,22 @@ def test_a_node_without_a_behaviour_is_refused():
     tree = Node(SEQ, children=(Node(ACT, "flying", (1.0,)),))  # a node added to the grammar
     with pytest.raises(InputError, match="no node 'flying'"):
         to_pytrees_script_extended(tree)
+
+
+def test_noise_turns_by_the_heading_and_inertia_blends_the_last_step():
+    # heading 3 pi / 2: a turn of (3/4 - 1/2) x 120 = 30 degrees left of east
+    _, step = tick("sequence(north_east, south_east, noise[120])", (4, 4), [], (1, 0), [],
+                   heading=1.5 * math.pi)  # fmt: skip
+    assert step == pytest.approx((math.cos(math.pi / 6), 0.5), abs=1e-15)
+    controller = build_pytrees_extended(
+        parse_node("sequence(inertia[0.75], north_east, north_west)"), WALLS
+    )
+    # no vector: it coasts, 0.75 x its last step; north: 0.75 x last + 0.25 x (0, 1)
+    last = (0.4, -0.2)
+    assert controller.tick_agent((4, 4), [], (1, 0), [], 0.0, last)[1] == pytest.approx(
+        (0.3, 0.1), abs=1e-15
+    )
+    coast = build_pytrees_extended(parse_node("sequence(inertia[0.5])"), WALLS)
+    assert coast.tick_agent((4, 4), [], (1, 0), [], 0.0, last)[1] == (0.2, -0.1)
+    halt = build_pytrees_extended(parse_node("sequence(inertia[0.5], stop)"), WALLS)
+    assert halt.tick_agent((4, 4), [], (1, 0), [], 0.0, last)[1] == (0.0, 0.0)

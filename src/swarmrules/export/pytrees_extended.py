@@ -275,6 +275,30 @@ class LimitTurn(SwarmNode):
         return py_trees.common.Status.SUCCESS
 
 
+class Noise(SwarmNode):
+    """Vicsek's noise: the step is turned by an angle uniform within +-e/2, taken from
+    the tick's ``heading`` h (the one `random` follows) as (h / 2 pi - 1/2) e; the widest
+    noise executed wins; SUCCESS."""
+
+    node, params, writes = "noise", ("e",), ("noise",)
+
+    def update(self) -> py_trees.common.Status:
+        width = math.radians(self.values[0])
+        self.blackboard.noise = max(self.blackboard.noise, width)
+        return py_trees.common.Status.SUCCESS
+
+
+class Inertia(SwarmNode):
+    """The agent keeps a share m of its last displacement (``last_step``): it moves
+    m x that + (1 - m) x its step without it; the largest share executed wins; SUCCESS."""
+
+    node, params, writes = "inertia", ("m",), ("inertia",)
+
+    def update(self) -> py_trees.common.Status:
+        self.blackboard.inertia = max(self.blackboard.inertia, self.values[0])
+        return py_trees.common.Status.SUCCESS
+
+
 NODE_CLASSES: dict[str, type[SwarmNode]] = {
     cls.node: cls
     for cls in (
@@ -290,6 +314,8 @@ NODE_CLASSES: dict[str, type[SwarmNode]] = {
         AvoidWalls,
         Stop,
         LimitTurn,
+        Noise,
+        Inertia,
     )
 }
 
@@ -302,6 +328,12 @@ def turn(hx: float, hy: float, ux: float, uy: float, bound: float) -> Point:
         return ux, uy
     b = bound if angle > 0 else -bound
     return hx * math.cos(b) - hy * math.sin(b), hx * math.sin(b) + hy * math.cos(b)
+
+
+def rotate(ux: float, uy: float, angle: float) -> Point:
+    c = math.cos(angle)
+    s = math.sin(angle)
+    return ux * c - uy * s, ux * s + uy * c
 
 
 def next_facing(facing: Point, step: Point, full_step: float) -> Point:
@@ -331,8 +363,8 @@ class ExtendedController:
         self.tick = float(tick)
         self.rng = random.Random(seed)
         self.blackboard = py_trees.blackboard.Client(name="ExtendedController", namespace=namespace)
-        keys = ("position", "others", "facing", "others_facing", "heading", "desired", "stop")
-        for key in (*keys, "max_turn"):
+        keys = ("position", "others", "facing", "others_facing", "heading", "last_step")
+        for key in (*keys, "desired", "stop", "max_turn", "noise", "inertia"):
             self.blackboard.register_key(key=key, access=WRITE)
 
     def tick_agent(
@@ -342,33 +374,55 @@ class ExtendedController:
         facing: Point,
         others_facing: list[Point],
         heading: float | None = None,
+        last_step: Point | None = None,
     ) -> tuple[py_trees.common.Status, Point]:
         """One tick for one agent: (the root's status, the agent's step (dx, dy)).
-        ``heading`` (radians) is what `random` follows; None draws one uniformly."""
+        ``heading`` (radians) is what `random` follows and what sets `noise`'s turn; None
+        draws one uniformly. ``last_step`` is the agent's actual displacement last tick
+        (inertia's state; the minimum image on a torus); None: a full step along
+        ``facing``, the simulator's start."""
         if heading is None:
             heading = self.rng.uniform(0.0, 2.0 * math.pi)
+        if last_step is None:
+            full = self.speed * self.tick
+            last_step = (float(facing[0]) * full, float(facing[1]) * full)
         bb = self.blackboard
         bb.position = (float(position[0]), float(position[1]))
         bb.others = [(float(x), float(y)) for x, y in others]
         bb.facing = (float(facing[0]), float(facing[1]))
         bb.others_facing = [(float(x), float(y)) for x, y in others_facing]
         bb.heading = float(heading)
+        bb.last_step = (float(last_step[0]), float(last_step[1]))
         bb.desired, bb.stop, bb.max_turn = (0.0, 0.0), False, math.inf
+        bb.noise, bb.inertia = 0.0, 0.0
         self.root.tick_once()
         return self.root.status, self.step()
 
     def step(self) -> Point:
-        """The step of the last tick: a full step along ``desired`` (turned if bounded),
-        or none."""
-        sx, sy = self.blackboard.desired
-        norm = math.sqrt(sx * sx + sy * sy)
-        if self.blackboard.stop or norm < MIN_NORM:
+        """The step of the last tick: none if stopped; else a full step along
+        ``desired`` (none if it is shorter than 1e-9), turned by the noise, then bounded,
+        then blended with the last step by inertia."""
+        bb = self.blackboard
+        if bb.stop:
             return 0.0, 0.0
-        if self.blackboard.max_turn < math.inf:
-            hx, hy = self.blackboard.facing
-            ux, uy = turn(hx, hy, sx / norm, sy / norm, self.blackboard.max_turn)
-            return (self.speed * ux) * self.tick, (self.speed * uy) * self.tick
-        return (self.speed * sx / norm) * self.tick, (self.speed * sy / norm) * self.tick
+        sx, sy = bb.desired
+        norm = math.sqrt(sx * sx + sy * sy)
+        dx, dy = 0.0, 0.0
+        if norm >= MIN_NORM:
+            dx, dy = (self.speed * sx / norm) * self.tick, (self.speed * sy / norm) * self.tick
+        if norm >= MIN_NORM and (bb.max_turn < math.inf or bb.noise > 0.0):
+            ux, uy = sx / norm, sy / norm
+            if bb.noise > 0.0:  # the simulator's headings lie in [0, 2 pi)
+                h = bb.heading % (2.0 * math.pi)
+                ux, uy = rotate(ux, uy, (h / (2.0 * math.pi) - 0.5) * bb.noise)
+            if bb.max_turn < math.inf:
+                hx, hy = bb.facing
+                ux, uy = turn(hx, hy, ux, uy, bb.max_turn)
+            dx, dy = (self.speed * ux) * self.tick, (self.speed * uy) * self.tick
+        if bb.inertia > 0.0:
+            keep, (lx, ly) = bb.inertia, bb.last_step
+            dx, dy = keep * lx + (1.0 - keep) * dx, keep * ly + (1.0 - keep) * dy
+        return dx, dy
 
 
 def build_node(
