@@ -126,7 +126,7 @@ def test_json_of_a_paper_tree_is_the_paper_json(cli):
     ("content", "match"),
     [
         ('{"grammar": "extended", "tree": "fallback(flying[1])"}', "unknown node 'flying'"),
-        ('{"grammar": "extended", "tree": "near_wall[3]"}', "not one of 1, 2, 4"),
+        ('{"grammar": "extended", "tree": "near_wall[5]"}', "not one of 1, 2, 3, 4, 8, 16"),
         ('{"grammar": "extended"}', "'tree' must be"),
         ('{"grammar": "cellular", "tree": "A"}', "unknown grammar"),
         ('{"grammar": "extended", "tree": "alone[1]", "sim": {"radius": -1}}', "radius"),
@@ -151,7 +151,7 @@ def test_bad_extended_inputs(cli, tmp_path, content, match):
 @pytest.mark.parametrize(
     ("args", "match"),
     [
-        (["fallback(alone[3], stop)", "--format", "json"], "not one of 1, 2, 4"),
+        (["fallback(alone[5], stop)", "--format", "json"], "not one of 1, 2, 3, 4, 8, 16"),
         (["fallback(alone, stop)", "--format", "json"], "takes 1 parameter"),
         (["alone[2]", "--format", "pytrees", "--sensing", "-1"], "positive"),
         (["ext/result.json", "--format", "json"], "not found"),
