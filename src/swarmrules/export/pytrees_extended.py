@@ -14,20 +14,26 @@ One tick for one agent (``ExtendedController.tick_agent`` does all but 4):
 1. the host writes on the blackboard, under ``namespace``: ``position`` (x, y), ``others``
    (the other agents' (x, y)), ``facing`` (the agent's heading state, a unit vector: the
    direction of its last step longer than 1e-3 of a full step), ``others_facing`` (the
-   others' in the same order) and ``heading`` (radians, for ``random``);
-2. ``desired`` is reset to (0, 0), ``stop`` to False and ``max_turn`` to infinity, and the
-   root is ticked: vector actions add their unit (or zero) vector to ``desired`` (also
-   under a branch that later fails), ``stop`` sets ``stop``, ``limit_turn`` lowers
-   ``max_turn``;
-3. the step: none if ``stop`` or ``|desired| < 1e-9``, else a full step (speed x tick)
-   along ``desired``, turned back towards ``facing`` to at most ``max_turn`` from it;
+   others' in the same order), ``heading`` (radians in [0, 2 pi): the angle ``random``
+   follows and the draw that sets ``noise``'s turn) and ``last_step`` (the agent's
+   actual displacement last tick, inertia's state; a full step along ``facing`` at the
+   start);
+2. ``desired`` is reset to (0, 0), ``stop`` to False, ``max_turn`` to infinity and
+   ``noise`` and ``inertia`` to 0, and the root is ticked: vector actions add their unit
+   (or zero) vector to ``desired`` (also under a branch that later fails), ``stop`` sets
+   ``stop``, ``limit_turn`` lowers ``max_turn``, ``noise`` and ``inertia`` raise theirs;
+3. the step: none if ``stop``; else none if ``|desired| < 1e-9``, or a full step (speed
+   x tick) along ``desired`` turned by (heading / 2 pi - 1/2) x ``noise``, then back
+   towards ``facing`` to at most ``max_turn`` from it; then, with inertia m, m x
+   ``last_step`` + (1 - m) x that step;
 4. the host carries the steps out. **Collisions**: the simulator moves the agents one at
    a time, front first (furthest ahead along its own step from the swarm's centroid),
    each to its destination if free, else until it first touches another agent and then
    sliding along it if the end of the slide is free, inside the walls (centres within
    [r, W - r]) or wrapped on a torus (docs/model.md, "Simulation"). That needs every
    agent's step, so it is the host's (or, on robots, the bodies') part: a controller
-   gives its agent's step only. ``next_facing`` updates the heading state afterwards.
+   gives its agent's step only. ``next_facing`` updates the heading state afterwards;
+   the actual displacement (the minimum image on a torus) is the next ``last_step``.
 
 The arithmetic is the simulator's (``simulation/extended.py``), operation for operation,
 except that the nine paper actions are summed in tick order rather than in the kernel's
