@@ -62,6 +62,24 @@ def test_one_vocabulary_with_the_paper_grammar(cli, paper_swarm):
     assert set(paper["fidelity"]) == set(extended["fidelity"])
 
 
+def test_the_ga_flags_reach_the_search_of_either_grammar(cli, paper_swarm):
+    flags = ("--elitism", 1, "--tournament", 2, "--crossover", 0.25, "--mutation", 0.75)
+    given = {"elitism": 1, "tournament": 2, "crossover": 0.25, "mutation": 0.75}
+    code, stdout, err = cli("extract", paper_swarm, "--json", *QUICK, *flags)
+    assert code == 0, err
+    gp = json.loads(stdout)["gp"]
+    assert {k: gp[k] for k in given} == given
+    assert (gp["population"], gp["generations"]) == (10, 2)
+    code, stdout, err = cli("extract", paper_swarm, "--json", *QUICK, *flags, "--grammar", "paper")
+    assert code == 0, err
+    search = json.loads(stdout)["search"]
+    assert {k: search[k] for k in given} == given
+    # unset, each grammar keeps its own defaults: GPConfig's, not the paper GA's
+    code, stdout, err = cli("extract", paper_swarm, "--json", *QUICK)
+    gp = json.loads(stdout)["gp"]
+    assert (gp["elitism"], gp["tournament"], gp["crossover"], gp["mutation"]) == (3, 3, 0.6, 0.5)
+
+
 def test_text_output(cli, paper_swarm):
     code, out, err = cli("extract", paper_swarm, *QUICK)
     assert code == 0, err

@@ -12,6 +12,7 @@ from swarmrules.search.extended import (
     choose,
     complexity,
     extract_extended,
+    nodes_and_params,
     parsimonious,
     polish_starts,
     small_seeds,
@@ -57,7 +58,10 @@ def test_parsimony_takes_the_simplest_tree_within_the_tolerance():
         (parse_node("sequence(A, NE, R, fallback(near_wall[4], alignment[2]))"), 1.79),
         (parse_node("sequence(NE)"), 3.0),
     ]
-    assert complexity(ranking[0][0]) == 5 and complexity(ranking[1][0]) == 4
+    # a parameter costs the bits naming its value: cohesion[4] is 1 + 3 (one of 6 distances)
+    assert complexity(ranking[0][0]) == 7 and complexity(ranking[1][0]) == 4
+    assert complexity(parse_node("sequence(clustering, noise[60])")) == 5  # 4 noises: 2 bits
+    assert complexity(parse_node("sequence(neighbours_at_least[2, 3], stop)")) == 3 + 2 + 3
     assert parsimonious(ranking, 0.2)[0].text == "sequence(aggregation, north_east, random)"
     assert parsimonious(ranking, 0.05)[0].text == "sequence(cohesion[4], north_east, random)"
     assert parsimonious(ranking, 5.0)[0].text == "sequence(north_east)"
@@ -113,16 +117,17 @@ def test_the_answer_is_chosen_on_fresh_seeds():
 
 def test_candidates_hold_the_best_of_each_smaller_complexity():
     ranking = [
-        (parse_node("sequence(cohesion[4], NE, R)"), 1.0),  # complexity 5
+        (parse_node("sequence(cohesion[4], NE, R)"), 1.0),  # complexity 7
         (parse_node("sequence(A, NE, R)"), 1.1),  # 4
-        (parse_node("sequence(alignment[2], NE)"), 1.2),  # 4
+        (parse_node("sequence(alignment[2], NE)"), 1.2),  # 6
+        (parse_node("sequence(cohesion[2], NE)"), 1.25),  # 6, not the best of its complexity
         (parse_node("sequence(NE, R)"), 1.3),  # 3
-        (parse_node("sequence(A, C, NE, R, D)"), 1.4),  # 6: not below the best's
+        (parse_node("sequence(A, C, NE, R, D, NW)"), 1.4),  # 7: not below the best's
         (parse_node("sequence(NE)"), 3.0),  # 2
     ]
-    assert candidates(ranking, top=1) == [0, 1, 3, 5]
-    assert candidates(ranking, top=2) == [0, 1, 3, 5]
-    assert candidates(ranking, top=5) == [0, 1, 2, 3, 4, 5]
+    assert candidates(ranking, top=1) == [0, 1, 2, 4, 6]
+    assert candidates(ranking, top=2) == [0, 1, 2, 4, 6]
+    assert candidates(ranking, top=6) == [0, 1, 2, 3, 4, 5, 6]
 
 
 def test_a_guarded_action_is_recovered_by_a_small_search():
@@ -142,7 +147,7 @@ def test_a_guarded_action_is_recovered_by_a_small_search():
     starts = [t.text for t, _ in polish_starts(res.ranking, 1)]
     best_short = {}
     for t, _ in res.ranking:
-        best_short.setdefault(complexity(t), t.text)
+        best_short.setdefault(nodes_and_params(t), t.text)
     assert starts[0] == res.ranking[0][0].text and len(starts) == len(set(starts))
     assert {best_short[c] for c in best_short if c <= 4} <= set(starts)
     assert polish_starts(res.ranking, 0) == []
@@ -178,5 +183,6 @@ def test_fit_against_complexity_is_the_best_score_of_each_complexity():
         {"complexity": 2, "fitness": 3.0, "tree": "sequence(north_east)"},
         {"complexity": 3, "fitness": 1.3, "tree": "sequence(north_east, random)"},
         {"complexity": 4, "fitness": 1.1, "tree": "sequence(aggregation, north_east, random)"},
-        {"complexity": 5, "fitness": 1.0, "tree": "sequence(cohesion[4], north_east, random)"},
+        {"complexity": 6, "fitness": 1.2, "tree": "sequence(alignment[2], north_east)"},
+        {"complexity": 7, "fitness": 1.0, "tree": "sequence(cohesion[4], north_east, random)"},
     ]

@@ -62,13 +62,17 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     g = add_search_options(p)
-    g.add_argument("--elitism", type=nonneg_int, default=3, help="best trees copied unchanged (GA)")
-    g.add_argument("--tournament", type=positive_int, default=3, help="tournament size (GA)")
+    g.add_argument("--elitism", type=nonneg_int, help="best trees copied unchanged (default 3)")
+    g.add_argument("--tournament", type=positive_int, help="tournament size (default 3)")
     g.add_argument(
-        "--crossover", type=unit_float, default=0.5, help="crossover probability per pair (GA)"
+        "--crossover",
+        type=unit_float,
+        help="crossover probability per pair (default 0.5; extended grammar 0.6)",
     )
     g.add_argument(
-        "--mutation", type=unit_float, default=0.3, help="mutation probability per child (GA)"
+        "--mutation",
+        type=unit_float,
+        help="mutation probability per child (default 0.3; extended grammar 0.5)",
     )
     g.add_argument("--seed", type=seed_int, default=0, help="search seed")
     g.add_argument(
@@ -154,14 +158,14 @@ def search_config(args: argparse.Namespace, *, video: bool = False) -> SearchCon
     start_noise = args.start_noise
     if start_noise is None:
         start_noise = VIDEO_START_NOISE if video else 0.0
-    return SearchConfig(
-        **search_options(args, start_noise),
-        elitism=args.elitism,
-        tournament=args.tournament,
-        crossover=args.crossover,
-        mutation=args.mutation,
-        seed=args.seed,
-    )
+    return SearchConfig(**search_options(args, start_noise), **ga_options(args), seed=args.seed)
+
+
+def ga_options(args: argparse.Namespace) -> dict:
+    """The GA flags given: each grammar's search keeps its own defaults for the others
+    (SearchConfig's for the paper GA, GPConfig's for the genetic programming)."""
+    names = ("elitism", "tournament", "crossover", "mutation")
+    return {k: getattr(args, k) for k in names if getattr(args, k) is not None}
 
 
 OUTPUT_FILES = ("result.json", "observation.npz", "tracked.npz", "report.html")
@@ -316,6 +320,7 @@ def _run_extended(args, search: SearchConfig, traj, given):
         max_depth=args.max_depth,
         population=max(search.population, 2),
         generations=search.generations,
+        **ga_options(args),
     )
     start = time.perf_counter()
     world, ticked, warnings = infer_world(traj, given)

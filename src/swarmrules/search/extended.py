@@ -10,7 +10,7 @@ import itertools
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -26,7 +26,16 @@ from swarmrules.search.memory import check_extraction
 from swarmrules.simulation import draw_headings, random_initial_positions
 from swarmrules.simulation.extended import simulate_nodes, step_headings, unit_headings
 from swarmrules.trees import ACTIONS
-from swarmrules.trees.extended import Node, canonical, from_paper, parse_node, sequence
+from swarmrules.trees.extended import (
+    _CHOICES,
+    ACTION_PARAMS,
+    CONDITION_PARAMS,
+    Node,
+    canonical,
+    from_paper,
+    parse_node,
+    sequence,
+)
 from swarmrules.trees.tree import Tree
 
 __all__ = [
@@ -43,7 +52,7 @@ __all__ = [
 
 NOISE_SETS = 4  # fresh seed sets that measure the best tree's seed noise
 NOISE_WIDTH = 2.0  # "within seed noise": at most this many standard deviations worse
-SMALL = 4  # the polish also starts from the best tree of each complexity up to this
+SMALL = 4  # the polish also starts from the best tree of each size (nodes + parameters) to this
 RESCORED = 10  # best trees re-scored on fresh seed sets before the answer is chosen
 WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
 
@@ -149,6 +158,7 @@ class ExtendedResult:
             "actions": list(self.gp.actions),
             "conditions": list(self.gp.conditions),
             "search": config_dict(self.search),
+            "gp": {k: v for k, v in asdict(self.gp).items() if k not in ("actions", "conditions")},
             "sim": config_dict(self.sim),
             "history": self.history,
             "normaliser": self.normaliser.to_dict() if self.normaliser else None,
@@ -262,8 +272,24 @@ def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEva
 
 
 def complexity(tree: Node) -> int:
-    """Nodes plus parameters: a paper action (no parameter) is simpler than a new one."""
+    """A description length: one per node, plus for each parameter the bits that name its
+    value among its choices (a fixed-length code: 2 for one of 4 noises, 3 for one of 6
+    distances). A paper action (no parameter) is simpler than a parameterised one, and a
+    finer parameter set costs more, so a parameterised stand-in does not tie with a
+    paper tree of one more leaf (``sequence(clustering, noise[60])`` is 5, the paper's
+    ``sequence(clustering, clustering, random)`` 4)."""
+    return sum(1 + _param_bits(n) for n in tree.nodes())
+
+
+def nodes_and_params(tree: Node) -> int:
+    """A tree's size counting each parameter once, whatever its choices: how far from
+    short a tree is for the polish (``polish_starts``), not for parsimony."""
     return sum(1 + len(n.params) for n in tree.nodes())
+
+
+def _param_bits(node: Node) -> int:
+    kinds = CONDITION_PARAMS.get(node.name) or ACTION_PARAMS.get(node.name, ())
+    return sum(math.ceil(math.log2(len(_CHOICES[k]))) for k in kinds)
 
 
 def parsimonious(ranking: list[tuple[Node, float]], tolerance: float) -> tuple[Node, float]:
@@ -288,14 +314,14 @@ def polish_starts(ranking: list[tuple[Node, float]], polish: int) -> list[tuple[
     """Where the steepest descent starts: the ``polish`` best trees, the ``polish`` best
     without `random` (the energy score credits a noisy tree's spread, so near a
     deterministic truth the best-ranked trees are often noisy ones), and the best tree of
-    each complexity up to ``SMALL`` (a short truth is often one edit from the best short
+    each size up to ``SMALL`` (a short truth is often one edit from the best short
     tree, e.g. an action that a condition guards). None when ``polish`` is 0."""
     if polish <= 0:
         return []
     plain = [(t, f) for t, f in ranking if not t.stochastic]
     small: dict[int, tuple[Node, float]] = {}
     for t, f in ranking:
-        small.setdefault(complexity(t), (t, f))
+        small.setdefault(nodes_and_params(t), (t, f))
     shorts = [small[c] for c in sorted(small) if c <= SMALL]
     starts = {t.text: (t, f) for t, f in ranking[:polish] + plain[:polish] + shorts}
     return list(starts.values())
