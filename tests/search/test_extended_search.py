@@ -108,11 +108,22 @@ def test_the_answer_is_chosen_on_fresh_seeds():
     # the reference is the lowest fresh mean (1.55), not the search's best (2.0)
     assert ref == 1 and answer == 1
     assert noise == pytest.approx(np.std([1.6, 1.4, 1.5, 1.7], ddof=1))
-    # a simpler tree within two noises of the reference's mean is preferred
-    fresh[:, 2] = [1.6, 1.7, 1.8, 1.7]
+    # a simpler tree within two standard errors of the difference of the means is
+    # preferred: se = sqrt((var_i + var_ref) / 4), var_ref = 0.0167
+    fresh[:, 2] = [1.6, 1.7, 1.8, 1.7]  # 1.70 <= 1.55 + 2 x 0.0764
     assert choose(ranking, fresh)[1] == 2
-    fresh[:, 2] = [1.9, 1.9, 1.9, 1.9]  # 1.9 > 1.55 + 2 x 0.129
+    fresh[:, 2] = [1.9, 1.9, 1.9, 1.9]  # 1.9 > 1.55 + 2 x 0.0645
     assert choose(ranking, fresh)[1] == 1
+    # within two of the reference's noises (1.808), not two standard errors (1.679)
+    fresh[:, 2] = [1.75, 1.75, 1.75, 1.75]
+    assert choose(ranking, fresh)[1] == 1
+    # the same mean with a spread of its own: 1.75 <= 1.55 + 2 x 0.135
+    fresh[:, 2] = [1.5, 2.0, 1.6, 1.9]
+    assert choose(ranking, fresh)[1] == 2
+    # deterministic trees (no spread) only tie: the simpler one must score as well
+    fresh = np.array([[2.0, 2.0, 2.0]] * 4)
+    fresh[:, 0] = 1.999
+    assert choose(ranking, fresh)[1] == 0
 
 
 def test_candidates_hold_the_best_of_each_smaller_complexity():

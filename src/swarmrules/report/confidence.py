@@ -79,7 +79,7 @@ class Alternative:
     noise: float = 0.0  # standard deviation of the paired differences (seed noise)
     same_motion: bool = False  # proportional leaf vectors: the same controller
     distinguishable: bool | None = None  # None for the chosen tree itself
-    complexity: int | None = None  # extended grammar: nodes plus parameters (parsimony)
+    complexity: int | None = None  # extended grammar: nodes plus parameter bits (parsimony)
 
     @property
     def mean(self) -> float:

@@ -169,7 +169,7 @@ def _node_label(node, color: str) -> tuple[str, dict]:
 
 
 def draw_fit_by_size(by_size: list[dict], chosen: int, tolerance: float = 0.0, ax=None):
-    """Fit against complexity: the best score at each complexity (nodes plus parameters)
+    """Fit against complexity: the best score at each complexity (nodes plus parameter bits)
     the search met, the chosen (simplest within the seed noise) tree marked, and the
     band of scores within ``tolerance`` of the best."""
     fig, ax = _axes(ax, (6, 3.4))
@@ -181,7 +181,7 @@ def draw_fit_by_size(by_size: list[dict], chosen: int, tolerance: float = 0.0, a
         ax.axhspan(best, best + tolerance, color=ORANGE, alpha=0.2, lw=0, label="within seed noise")
     if chosen in sizes:
         ax.plot(chosen, scores[sizes.index(chosen)], "o", color=GREEN, ms=9, label="chosen")
-    ax.set_xlabel("complexity (nodes + parameters)")
+    ax.set_xlabel("complexity (nodes + parameter bits)")
     ax.set_ylabel("score (lower is better)")
     ax.legend(frameon=False, fontsize=8)
     ax.grid(alpha=0.3)

@@ -256,7 +256,8 @@ def _fit_by_size(record: dict, fig: dict) -> str:
     )
     head = "<tr><th>complexity</th><th>best score</th><th>tree</th></tr>"
     note = (
-        '<p class="small">Complexity: nodes plus parameters. The answer is the simplest '
+        '<p class="small">Complexity: one per node plus the bits naming each parameter\'s '
+        "value. The answer is the simplest "
         f"tree scoring within {NOISE_WIDTH:g} standard deviations of the best tree's seed "
         "noise (the band).</p>"
     )

@@ -51,7 +51,7 @@ __all__ = [
 ]
 
 NOISE_SETS = 4  # fresh seed sets that measure the best tree's seed noise
-NOISE_WIDTH = 2.0  # "within seed noise": at most this many standard deviations worse
+NOISE_WIDTH = 2.0  # "within seed noise": at most this many standard errors worse
 SMALL = 4  # the polish also starts from the best tree of each size (nodes + parameters) to this
 RESCORED = 10  # best trees re-scored on fresh seed sets before the answer is chosen
 WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
@@ -369,15 +369,21 @@ def choose(ranking, fresh: np.ndarray) -> tuple[int, int, float]:
     """(reference, answer, noise): the reference is the candidate whose mean fresh score
     is lowest (fresh seeds, so free of the search's winner's curse), the noise the
     standard deviation of its fresh scores, the answer the simplest candidate (then the
-    better mean) whose mean lies within ``NOISE_WIDTH`` noises of the reference's.
-    ``ranking``: the candidates, (tree, search score); fresh (sets, candidates)."""
+    better mean) whose mean lies within ``NOISE_WIDTH`` standard errors of the
+    difference of the two means (each tree's own spread over the sets; the sets are
+    common to all candidates, but their correlation is not relied on). A candidate
+    whose runs nothing random changes has no spread: against a deterministic reference
+    it must score as well. ``ranking``: the candidates, (tree, search score); fresh
+    (sets, candidates)."""
     mean = fresh.mean(axis=0)
+    var = fresh.var(axis=0, ddof=1)
     ref = int(np.argmin(mean))
-    noise = float(np.std(fresh[:, ref], ddof=1))
+    noise = float(np.sqrt(var[ref]))
+    se = np.sqrt((var + var[ref]) / len(fresh))
     fits = [
         (complexity(t), mean[i], i)
         for i, (t, _) in enumerate(ranking)
-        if mean[i] <= mean[ref] + NOISE_WIDTH * noise
+        if mean[i] <= mean[ref] + NOISE_WIDTH * se[i]
     ]
     return ref, min(fits)[2], noise
 
