@@ -18,7 +18,7 @@ from swarmrules.observation import atomic_write
 from swarmrules.report import figures
 from swarmrules.report.confidence import Assessment, verdict_kind
 from swarmrules.report.fidelity import NOT_REPRODUCED
-from swarmrules.search.extended import NOISE_WIDTH
+from swarmrules.search.extended import NOISE_SETS, NOISE_WIDTH
 from swarmrules.trees import parse_tree
 from swarmrules.trees.extended import parse_node
 from swarmrules.world.record import world_rows
@@ -59,7 +59,7 @@ def render_figures(assessment: Assessment, record: dict) -> dict[str, bytes]:
     }
     if extended:
         chosen = a.confidence.alternatives[0].complexity
-        tolerance = NOISE_WIDTH * record["seed_noise"]
+        tolerance = NOISE_WIDTH * record["seed_noise"] / NOISE_SETS**0.5
         fit = figures.draw_fit_by_size(record["fit_by_size"], chosen, tolerance)
         out["fit_by_size"] = figures.png_bytes(fit)
     return out
@@ -257,9 +257,9 @@ def _fit_by_size(record: dict, fig: dict) -> str:
     head = "<tr><th>complexity</th><th>best score</th><th>tree</th></tr>"
     note = (
         '<p class="small">Complexity: one per node plus the bits naming each parameter\'s '
-        "value. The answer is the simplest "
-        f"tree scoring within {NOISE_WIDTH:g} standard deviations of the best tree's seed "
-        "noise (the band).</p>"
+        "value. The answer is the simplest tree whose mean score on fresh seed sets lies "
+        f"within {NOISE_WIDTH:g} standard errors of the difference from the best mean (the "
+        "band: the best tree's own share; a tree with a spread of its own gets more).</p>"
     )
     return f"<h2>Fit against complexity</h2>{fig['fit_by_size']}{note}<table>{head}{rows}</table>"
 
