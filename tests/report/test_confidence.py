@@ -8,7 +8,7 @@ import pytest
 
 from swarmrules.errors import InputError
 from swarmrules.fitness import Normaliser
-from swarmrules.report import assess, equivalent_trees, motion_signature
+from swarmrules.report import assess, confidence, equivalent_trees, motion_signature
 from swarmrules.report.confidence import (
     GAP_FLOOR,
     Alternative,
@@ -218,3 +218,39 @@ def test_too_few_seeds_is_an_input_error(stochastic_case):
     obs, result, _ = stochastic_case
     with pytest.raises(InputError, match="at least 2"):
         assess(result, obs, seeds=1)
+
+
+# --- the pooled verdict ------------------------------------------------------------
+
+
+def _seed_set_evaluators(obs, result, search, seeds):
+    prepared, _ = prepare_observation(obs, result.sim)
+    observed = build_evaluator(prepared, search, result.sim).observed
+    for seq in confidence_seeds(search.seed, seeds):
+        initial, heads = fresh_inputs(prepared, search, result.sim, seq)
+        yield Evaluator(observed, initial, heads, result.sim, score=search.score)
+
+
+@pytest.mark.parametrize(("noise", "batch"), [(0.0, 64), (0.0, 1), (0.0, 7), (0.01, 5)])
+def test_pooled_verdict_equals_one_seed_set_at_a_time(stochastic_case, monkeypatch, noise, batch):
+    """Seed sets pooled into batches of any size, a tree without `random` simulated once
+    for all of them: the scores and the chosen tree's runs of one seed set at a time, bit
+    for bit (I = 1 shares the fixed trees' runs; a noisy start, I = k, shares none)."""
+    obs, result, _ = stochastic_case
+    search = dataclasses.replace(result.search, start_noise=noise)
+    trees = [parse_tree(t) for t in ("A NE R", "A NE NE", "A R R", "NE NE NE")]
+    norm, seeds = result.normaliser, 5
+    alone = []
+    for ev in _seed_set_evaluators(obs, result, search, seeds):
+        ev.norm = norm
+        alone.append(ev.scores_and_metrics(trees))
+    monkeypatch.setattr(confidence, "POOLED_RUNS", batch)
+    pooled = list(_seed_set_evaluators(obs, result, search, seeds))
+    calls = []
+    scores, runs = confidence.replicate_scores(trees, pooled, norm, lambda: calls.append(1))
+    assert np.array_equal(scores, np.stack([s for s, _ in alone], axis=1))
+    assert np.array_equal(runs, np.concatenate([m[0] for _, m in alone]))
+    assert len(calls) == seeds  # one progress step per seed set
+    k = search.replicates
+    simulated = sum(ev.runs for ev in pooled)  # 2 trees hold random: k runs per seed set
+    assert simulated == (2 * k * seeds + 2 if noise == 0 else 4 * k * seeds)

@@ -40,9 +40,10 @@ from swarmrules.observation import Trajectory
 from swarmrules.report.fidelity import GAP_FLOOR, Fidelity, fidelity
 from swarmrules.report.motion import equivalent_trees, motion_signature
 from swarmrules.search import Evaluator, prepare_observation
+from swarmrules.search.cluster import measure
 from swarmrules.search.extract import ExtractionResult, initial_states
 from swarmrules.simulation import draw_headings, simulate
-from swarmrules.trees import Tree, encode_batch
+from swarmrules.trees import ACTIONS, Tree, encode_batch
 
 __all__ = [
     "GAP_FLOOR",
@@ -65,6 +66,7 @@ __all__ = [
 
 # Spawn key of the confidence streams: the search uses the children 0, 1, 2 of its seed.
 CONFIDENCE_KEY = 0xC0F1DE
+_RANDOM = ACTIONS.index("random")
 
 
 @dataclass(frozen=True)
@@ -211,16 +213,111 @@ def replicate_scores(
 
     evaluators: one per fresh seed set (any iterable; built as it is consumed), each the
     search's own kind of evaluator, given the search's normaliser here: its scoring code
-    is the search's, so a score here is one more draw of the search's fitness."""
+    is the search's, so a score here is one more draw of the search's fitness. The
+    paper grammar's evaluators are pooled (``PooledRuns``); others score one by one."""
     columns, runs = [], []
+    pool = None
     for evaluator in evaluators:
         evaluator.norm = norm
+        if pool is None and _poolable(evaluator):
+            pool = PooledRuns(trees, evaluator.max_runs, progress)
+        if pool is not None:
+            pool.add(evaluator)
+            continue
         scores, metrics = evaluator.scores_and_metrics(trees)  # (distinct trees)
         columns.append(scores)
         runs.append(metrics[0])  # the chosen tree's runs: the fidelity's, not simulated again
         if progress is not None:
             progress()
+    if pool is not None:
+        columns, runs = pool.finish()
     return np.stack(columns, axis=1), np.concatenate(runs)
+
+
+def _poolable(evaluator) -> bool:
+    """Whether an evaluator lays its runs out as ``Evaluator.simulate_metrics`` does."""
+    return type(evaluator).simulate_metrics is Evaluator.simulate_metrics
+
+
+# Runs simulated at once by the pooled verdict (fewer if the memory budget says so): a
+# few seed sets' runs, enough to keep every core busy, few enough for a progress bar.
+POOLED_RUNS = 64
+
+
+class PooledRuns:
+    """The verdict's runs of every seed set, simulated in batches of ``POOLED_RUNS``
+    whole seed sets rather than one seed set at a time (each seed set's runs alone are
+    too few to share out evenly between the cores), and each run simulated once:
+
+    - a run depends only on its own tree, start and headings (a batch equals a loop of
+      single runs), so the pooled metrics are those of one seed set at a time, bit for
+      bit, whatever the batches;
+    - a tree without `random` from the one shared start (I = 1) reads no heading stream,
+      so its run is the same on every seed set: it is simulated on the first and reused.
+
+    ``add`` takes the seed sets' evaluators in order; ``finish`` gives what
+    ``replicate_scores`` returns, per seed set: the scores and the chosen tree's runs."""
+
+    def __init__(self, trees: list, max_runs: int, progress=None) -> None:
+        self.trees, self.progress = trees, progress
+        self.batch = max(1, min(POOLED_RUNS, max_runs))
+        self.fixed = [_RANDOM not in t.leaves for t in trees]
+        self.added = 0  # seed sets added so far
+        self.sets: list[tuple] = []  # waiting seed sets: (evaluator, run keys, counts)
+        self.pending: list[tuple] = []  # runs to simulate: (key, evaluator, row, replicate)
+        self.queued: set = set()  # the pending runs' keys
+        self.done: dict = {}  # key -> metrics (frames, C) of the runs simulated
+        self.shared: dict = {}  # fixed tree's key -> its run's metrics, kept for every set
+        self.columns: list[np.ndarray] = []
+        self.chosen: list[np.ndarray] = []
+
+    def add(self, evaluator) -> None:
+        rows, reps, counts = evaluator.run_rows(self.trees)
+        tree_of = np.repeat(np.arange(len(self.trees)), counts)
+        keys = []
+        for row, rep, t in zip(rows, reps, tree_of, strict=True):
+            key = self._shared_key(evaluator, row, t) or (self.added, len(keys))
+            if key not in self.shared and key not in self.queued:
+                self.pending.append((key, evaluator, row, rep))
+                self.queued.add(key)
+            keys.append(key)
+        self.sets.append((evaluator, keys, counts))
+        self.added += 1
+        if len(self.pending) >= self.batch:
+            self._flush()
+
+    def _shared_key(self, evaluator, row: np.ndarray, tree: int):
+        """The key of a run that every seed set shares (None for the others)."""
+        if not self.fixed[tree] or len(evaluator.initial) != 1:
+            return None
+        return ("fixed", row.tobytes(), evaluator.initial.tobytes())
+
+    def _flush(self) -> None:
+        """Simulate what is pending, then score every seed set that is complete."""
+        for s in range(0, len(self.pending), self.batch):
+            part = self.pending[s : s + self.batch]
+            ev = part[0][1]
+            rows = np.stack([p[2] for p in part])
+            init = np.stack([p[1].initial[p[3] % len(p[1].initial)] for p in part])
+            heads = np.stack([p[1].headings[p[3]] for p in part])
+            metrics = measure(rows, init, heads, ev.config, ev.metric_sensing)
+            for (key, evaluator, _, _), m in zip(part, metrics, strict=True):
+                evaluator.runs += 1
+                (self.shared if key[0] == "fixed" else self.done)[key] = m
+        self.pending, self.queued = [], set()
+        for evaluator, keys, counts in self.sets:
+            runs = np.stack([self.shared[k] if k[0] == "fixed" else self.done.pop(k) for k in keys])
+            split = np.split(runs, np.cumsum(counts)[:-1])
+            self.columns.append(np.array([evaluator.score_runs(r) for r in split]))
+            self.chosen.append(split[0])
+            if self.progress is not None:
+                self.progress()
+        self.sets = []
+
+    def finish(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        if self.sets or self.pending:
+            self._flush()
+        return self.columns, self.chosen
 
 
 # --- comparison and verdict --------------------------------------------------------

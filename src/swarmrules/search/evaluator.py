@@ -82,11 +82,17 @@ class Evaluator:
         stochastic = _RANDOM in tree.leaves or len(self.initial) > 1
         return len(self.headings) if stochastic else 1
 
-    def simulate_metrics(self, trees: Sequence[Tree]) -> list[np.ndarray]:
-        """Metrics of each tree's replicate runs: a list of (runs, frames, 9)."""
+    def run_rows(self, trees: Sequence[Tree]) -> tuple[np.ndarray, np.ndarray, list[int]]:
+        """(encoded tree (runs, leaves), replicate (runs,), runs per tree) of the runs
+        the trees need: replicate r starts from ``initial[r % I]`` under ``headings[r]``."""
         counts = [self.replicates(t) for t in trees]
         rows = np.repeat(encode_batch(trees), counts, axis=0)
         reps = np.concatenate([np.arange(c) for c in counts])
+        return rows, reps, counts
+
+    def simulate_metrics(self, trees: Sequence[Tree]) -> list[np.ndarray]:
+        """Metrics of each tree's replicate runs: a list of (runs, frames, 9)."""
+        rows, reps, counts = self.run_rows(trees)
         init = self.initial[reps % len(self.initial)]
         m = np.concatenate(
             [self._batch(rows[s], init[s], reps[s]) for s in _slices(len(rows), self.max_runs)]
@@ -98,6 +104,10 @@ class Evaluator:
         """Metrics (runs, frames, 9) of one batch, here or on the cluster of
         ``cluster.on_cluster``; its positions are freed on return."""
         return measure(rows, init, self.headings[reps], self.config, self.metric_sensing)
+
+    def score_runs(self, runs: np.ndarray) -> float:
+        """The score of one tree from the metrics of its runs (runs, frames, 9)."""
+        return self._score(runs)
 
     def _score(self, runs: np.ndarray) -> float:
         d = fitness(self.observed, runs, self.norm)
