@@ -254,3 +254,17 @@ def test_pooled_verdict_equals_one_seed_set_at_a_time(stochastic_case, monkeypat
     k = search.replicates
     simulated = sum(ev.runs for ev in pooled)  # 2 trees hold random: k runs per seed set
     assert simulated == (2 * k * seeds + 2 if noise == 0 else 4 * k * seeds)
+
+
+def test_rounding_is_reproduced_when_no_run_varies():
+    """Runs that do not vary: an observation 1e-6 off in max_shift (float rounding) is
+    exact and reproduced; 1e-2 off (above EXACT_TOLERANCE) is neither."""
+    rng = np.random.default_rng(2)
+    norm = Normaliser(lo=np.zeros(9), scale=np.ones(9))
+    runs = np.repeat(_series(rng, 1), 4, axis=0)
+    for off, ok in ((1e-6, True), (1e-2, False)):
+        obs = runs[0].copy()
+        obs[5, 2] += off  # channel 2: max_shift
+        fid = fidelity(obs, runs, norm)
+        assert fid.level == ("exact" if ok else "not exact")
+        assert fid.not_reproduced == ([] if ok else ["max_shift"])

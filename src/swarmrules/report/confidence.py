@@ -260,7 +260,9 @@ class PooledRuns:
 
     def __init__(self, trees: list, max_runs: int, progress=None) -> None:
         self.trees, self.progress = trees, progress
-        self.batch = max(1, min(POOLED_RUNS, max_runs))
+        # half the evaluator's batch: the waiting seed sets' heading streams (at most
+        # a batch and one set's) are held beside the batch's own copy of them
+        self.batch = max(1, min(POOLED_RUNS, max_runs // 2))
         self.fixed = [_RANDOM not in t.leaves for t in trees]
         self.added = 0  # seed sets added so far
         self.sets: list[tuple] = []  # waiting seed sets: (evaluator, run keys, counts)
@@ -504,10 +506,10 @@ def assess(
     observed = compute_metrics(
         obs.positions, sensing_distance=sim.sensing_distance, period=sim.period
     )
-    inputs = [
-        fresh_inputs(obs, search, sim, s)
-        for s in confidence_seeds(search.seed if seed is None else seed, seeds)
-    ]
+    sets = confidence_seeds(search.seed if seed is None else seed, seeds)
+    first = fresh_inputs(obs, search, sim, sets[0])  # kept for the animation's run
+    # drawn as they are consumed: 16 seed sets' streams at 10,000 agents are 0.5 GB
+    inputs = (first if i == 0 else fresh_inputs(obs, search, sim, s) for i, s in enumerate(sets))
     evaluators = (Evaluator(observed, i, h, sim, score=search.score) for i, h in inputs)
     equivalent = equivalent_trees(result.tree)
     conf, runs = judge(
@@ -519,6 +521,6 @@ def assess(
         equivalent=equivalent,
         progress=progress,
     )
-    initial, heads = inputs[0]
+    initial, heads = first
     positions = simulate(encode_batch([result.tree]), initial[:1], heads[:1], sim)[0]
     return Assessment(conf, obs, sim, observed, runs, positions, result.normaliser)

@@ -22,10 +22,24 @@ from scipy.spatial.distance import pdist, squareform
 from swarmrules.fitness import Normaliser, fitness
 from swarmrules.metrics import CHANNELS
 
-__all__ = ["GAP_FLOOR", "NOT_REPRODUCED", "TYPICAL", "Fidelity", "channel_shares", "fidelity"]
+__all__ = [
+    "EXACT_TOLERANCE",
+    "GAP_FLOOR",
+    "NOT_REPRODUCED",
+    "TYPICAL",
+    "Fidelity",
+    "channel_shares",
+    "fidelity",
+]
 
 # Gaps below this (in fitness units, which are O(1..10)) are float rounding, not evidence.
 GAP_FLOOR = 1e-6
+# When the runs do not vary (a tree without `random` from the observed start), the
+# observation counts as reproduced exactly within this distance (the search's normalised
+# units, in which a channel's range is 1, over all frames): float rounding between a
+# file and its replay gave differences of 1e-6 in max_shift, which GAP_FLOOR alone
+# called "not reproduced".
+EXACT_TOLERANCE = 1e-3
 TYPICAL = 0.05  # below this share of runs as far out, the observation is not a run
 # a channel is not reproduced when the observation is this many times further from the
 # runs, in that channel, than the runs are from each other (root mean squares)
@@ -72,7 +86,7 @@ def _pairwise(z: np.ndarray) -> np.ndarray:
 def _fidelity_words(to_obs: float, between: float, typical: float, ratio) -> tuple[str, str]:
     """(level, sentence): exact, not exact, faithful or not faithful."""
     if between <= GAP_FLOOR:
-        if to_obs <= GAP_FLOOR:
+        if to_obs <= EXACT_TOLERANCE:
             return "exact", "the tree reproduces the observation, and its runs do not vary"
         return "not exact", (
             f"the tree's runs do not vary from this start, and the observation is "
@@ -107,7 +121,7 @@ def channel_shares(
     are all 0 when the runs reproduce the observation exactly), ``to_observation`` and
     ``between_runs`` (root mean squared distances in that channel), their ``ratio``
     (None when the runs do not vary in it) and ``reproduced`` (ratio at most
-    ``NOT_REPRODUCED``; without variation, a distance within ``GAP_FLOOR``)."""
+    ``NOT_REPRODUCED``; without variation, a distance within ``EXACT_TOLERANCE``)."""
     z = norm.apply(runs)
     obs_sq = ((z - norm.apply(observed)[None]) ** 2).sum(axis=1).mean(axis=0)
     n = len(runs)
@@ -119,7 +133,7 @@ def channel_shares(
     for c, name in enumerate(names):
         to_obs, between = float(np.sqrt(obs_sq[c])), float(np.sqrt(between_sq[c]))
         ratio = to_obs / between if between > GAP_FLOOR else None
-        ok = to_obs <= GAP_FLOOR if ratio is None else ratio <= NOT_REPRODUCED
+        ok = to_obs <= EXACT_TOLERANCE if ratio is None else ratio <= NOT_REPRODUCED
         share = float(obs_sq[c]) / total if total > 0 else 0.0
         out.append(
             {

@@ -33,8 +33,14 @@ _BASE = 300 * 2**20  # the interpreter, numpy, numba and their compiled code
 
 
 def run_bytes(frames: int, agents: int) -> int:
-    """One simulated run: its positions (frames, agents, 2) and metrics (frames, 9)."""
-    return frames * (agents * 2 + _CHANNELS) * _F8
+    """One simulated run: its positions (frames, agents, 2) and metrics (frames, 9), and
+    what a batch copies per run: its heading stream (ticks, agents), gathered from the
+    replicates', with the simulator's finiteness mask of it (a byte each), and two copies
+    of its start (agents, 2). The heading copy is half the positions' size: left out, a
+    batch of 10,000 agents overran the 3 GB budget (3.3 GB)."""
+    ticks = max(frames - 1, 0)
+    start = 2 * agents * 2 * _F8
+    return frames * (agents * 2 + _CHANNELS) * _F8 + ticks * agents * (_F8 + 1) + start
 
 
 def extraction_floor(
