@@ -40,7 +40,11 @@ _NEAR, _AT_LEAST, _ALONE, _NEAR_WALL, _MISALIGNED = range(5)
 _MOVED = 1e-3  # a step shorter than this fraction of a full step does not set the heading
 _MAX_DEPTH = 64
 
-_jit = numba.njit(cache=True, error_model="numpy")
+# _nrt=False as in ``simulation.kernels``: the ticks allocate nothing, and without
+# numba's runtime no array view or argument is reference-counted (atomically), which
+# took over half the time of a window's ticks; only ``simulate_ext_one`` allocates.
+_jit = numba.njit(cache=True, error_model="numpy", _nrt=False)
+_allocating = numba.njit(cache=True, error_model="numpy")
 
 
 _image = pk._image  # the paper kernel's minimum image (the displacement itself with walls)
@@ -277,35 +281,54 @@ def _uses(nodes, size, code):
     return False
 
 
-@_jit
+@_allocating
 def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, period=None):
     """One swarm of the extended grammar: out (ticks + 1, N, 2), frame 0 ``initial``;
     heading0 (N, 2) the agents' initial headings as unit vectors; headings (ticks, N) the
     random action's angles; params as ``kernels.simulate_one``."""
-    speed, tick, radius, width, height, d_sense, perception, passes, tolerance = params
+    speed, tick, radius, width, height, _, _, _, tolerance = params
     n = initial.shape[0]
     m = pk.lane_width(n)
-    xs = np.zeros(m)
-    ys = np.zeros(m)
-    hx = heading0[:, 0].copy()
-    hy = heading0[:, 1].copy()
-    seen = np.zeros((3, m))
-    sep = np.zeros((2, m))
-    near = np.zeros((3, m))
-    cos_h = np.zeros(m)
-    sin_h = np.zeros(m)
-    dest = np.zeros((2, m))
-    keys = np.zeros(m)
-    order = np.arange(n)
-    lanes = np.zeros((3, m))
-    hints = np.full((2, n), -1, dtype=np.int64)
-    counts = np.zeros((n, N_EXT_ACTIONS), dtype=np.int64)
-    ext = np.zeros((n, 7))
-    # each agent's last displacement (inertia's state): a full step along its heading
-    # at the start
-    lx = heading0[:, 0] * (speed * tick)
-    ly = heading0[:, 1] * (speed * tick)
-    stack = np.zeros(_MAX_DEPTH, dtype=np.int64)
+    scratch = (
+        np.zeros(m),  # xs
+        np.zeros(m),  # ys
+        heading0[:, 0].copy(),  # hx
+        heading0[:, 1].copy(),  # hy
+        np.zeros((3, m)),  # seen
+        np.zeros((2, m)),  # sep
+        np.zeros((3, m)),  # near
+        np.zeros(m),  # cos_h
+        np.zeros(m),  # sin_h
+        np.zeros((2, m)),  # dest
+        np.zeros(m),  # keys
+        np.arange(n),  # order
+        np.zeros((3, m)),  # lanes
+        np.full((2, n), -1, dtype=np.int64),  # hints
+        np.zeros((n, N_EXT_ACTIONS), dtype=np.int64),  # counts
+        np.zeros((n, 7)),  # ext
+        # each agent's last displacement (inertia's state): a full step along its
+        # heading at the start
+        heading0[:, 0] * (speed * tick),  # lx
+        heading0[:, 1] * (speed * tick),  # ly
+        np.zeros(_MAX_DEPTH, dtype=np.int64),  # stack
+    )
+    out[0] = initial
+    clean = pk.max_overlap(initial, radius, period) < tolerance and pk.inside(
+        initial, radius, width, height, period
+    )
+    filled = _run(nodes, size, headings, params, clean, scratch, out, period)
+    out[filled:] = out[filled - 1]
+
+
+@_jit
+def _run(nodes, size, headings, params, clean, scratch, out, period=None):
+    """The ticks of ``simulate_ext_one`` (no allocation, so no reference counts); returns
+    how many frames of ``out`` it filled: fewer than all when it reached a fixed point,
+    which every later frame repeats."""
+    speed, tick, radius, width, height, d_sense, perception, passes, tolerance = params
+    xs, ys, hx, hy, seen, sep, near, cos_h, sin_h, dest, keys, order, lanes, hints = scratch[:14]
+    counts, ext, lx, ly, stack = scratch[14:]
+    n = out.shape[1]
     d_sense2 = d_sense * d_sense
     perc2 = perception * perception
     uses_a = _uses(nodes, size, pk.AGGREGATION) or _uses(nodes, size, pk.DISPERSION)
@@ -314,10 +337,6 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
     uses_r = _uses(nodes, size, pk.RANDOM)
     uses_noise = _uses(nodes, size, _NOISE)
     lo, hi_x, hi_y = radius, width - radius, height - radius
-    out[0] = initial
-    clean = pk.max_overlap(initial, radius, period) < tolerance and pk.inside(
-        initial, radius, width, height, period
-    )
     for t in range(headings.shape[0]):
         prev = out[t]
         for i in range(n):
@@ -394,10 +413,8 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
                 hx[i] = dx / step
                 hy[i] = dy / step
         if was_clean and not uses_r and not uses_noise and same:
-            # a fixed point: nothing moved, so no heading changed either
-            for k in range(t + 2, out.shape[0]):
-                out[k] = cur
-            return
+            return t + 2  # a fixed point: nothing moved, so no heading changed either
+    return out.shape[0]
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
