@@ -239,3 +239,37 @@ def test_extraction_on_a_cluster_without_workers_is_refused(
         capfd, "extract", tmp_path / "o.npz", *EXTRACT, "--scheduler", scheduler.args_address
     )
     assert code == 2 and "no Dask workers are connected" in one_error_line(err)
+
+
+def test_extraction_whose_workers_all_vanish_is_one_error_line(
+    scheduler, tmp_path, capfd, monkeypatch
+):
+    """The only worker is killed after the first batch is sent (the second batch then
+    waits for workers that never come): one `error:` line within the Dask timeout, no
+    result written, and the same command then runs (here without --scheduler)."""
+    from swarmrules.search import cluster
+
+    monkeypatch.setenv("SWARMRULES_DASK_TIMEOUT", DASK_TIMEOUT)
+    obs, out = tmp_path / "o.npz", tmp_path / "r"
+    assert main(["simulate", "A NE R", "--agents", "10", "--ticks", "30", "-o", str(obs)]) == 0
+    w = worker(scheduler.args_address)
+    pieces, calls = cluster._pieces, []
+
+    def kill_on_second_batch(runs, threads):
+        calls.append(runs)
+        if len(calls) == 2:
+            w.kill()
+            w.wait()
+        return pieces(runs, threads)
+
+    monkeypatch.setattr(cluster, "_pieces", kill_on_second_batch)
+    try:
+        start_time = time.monotonic()
+        address = scheduler.args_address
+        code, err = run_cli(capfd, "extract", obs, *EXTRACT, "-o", out, "--scheduler", address)
+        assert time.monotonic() - start_time < 60
+    finally:
+        stop(w)
+    assert code == 2 and "every Dask worker" in one_error_line(err)
+    assert len(calls) == 2 and not (out / "result.json").exists()
+    assert main(["extract", str(obs), *EXTRACT, "-o", str(out)]) == 0

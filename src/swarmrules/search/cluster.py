@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import contextlib
 import contextvars
+import time
 from collections.abc import Iterator
 
 import numpy as np
@@ -66,7 +67,7 @@ def measure(
             client.submit(run_batch, rows[s], init[s], headings[s], config, sensing, pure=False)
             for s in _pieces(len(rows), threads)
         ]
-        parts = client.gather(futures)
+        parts = _gather(client, futures, address)
     except InputError:
         raise
     except Exception as exc:  # the scheduler or every worker lost: nothing is written
@@ -75,3 +76,36 @@ def measure(
             f" ({type(exc).__name__}); run it again, or without --scheduler"
         ) from None
     return np.concatenate(parts)
+
+
+_POLL = 1.0  # seconds between two questions to the scheduler while a batch runs
+
+
+def _gather(client, futures, address: str) -> list:
+    """The futures' results. Dask waits for ever for workers that have all gone, so
+    while the batch runs the scheduler is asked every second how many workers it has:
+    none for ``dask_timeout()`` seconds (``SWARMRULES_DASK_TIMEOUT``) ends the
+    extraction with an InputError, before anything is written."""
+    from distributed import wait
+
+    from swarmrules.experiments.runner import _workers, dask_timeout  # no import cycle
+
+    timeout = dask_timeout()
+    idle = time.monotonic()
+    while True:
+        try:
+            wait(futures, timeout=_POLL)
+            return client.gather(futures)
+        except TimeoutError:
+            pass
+        workers = _workers(client, _POLL)  # None: the scheduler does not answer
+        if workers:
+            idle = time.monotonic()
+        elif time.monotonic() - idle > timeout:
+            if workers is None:
+                raise OSError("no answer from the scheduler")  # measure's error line
+            raise InputError(
+                f"every Dask worker of the scheduler at {address} is gone (none for"
+                f" {timeout:g} s) during the extraction; nothing was written: start workers"
+                " and run the same command again, or run it without --scheduler"
+            )
