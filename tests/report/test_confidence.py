@@ -8,6 +8,7 @@ import pytest
 
 from swarmrules.errors import InputError
 from swarmrules.fitness import Normaliser
+from swarmrules.metrics import compute_metrics
 from swarmrules.report import assess, confidence, equivalent_trees, motion_signature
 from swarmrules.report.confidence import (
     GAP_FLOOR,
@@ -20,7 +21,8 @@ from swarmrules.report.confidence import (
 )
 from swarmrules.search import Evaluator, prepare_observation
 from swarmrules.search.extract import _streams, build_evaluator
-from swarmrules.trees import all_trees, parse_tree
+from swarmrules.simulation import simulate
+from swarmrules.trees import all_trees, encode_batch, parse_tree
 
 from .conftest import small_case
 
@@ -268,3 +270,17 @@ def test_rounding_is_reproduced_when_no_run_varies():
         fid = fidelity(obs, runs, norm)
         assert fid.level == ("exact" if ok else "not exact")
         assert fid.not_reproduced == ([] if ok else ["max_shift"])
+
+
+def test_animation_run_is_the_verdicts_first_run(stochastic_case):
+    """The report's run of the chosen tree is the first fresh seed set's first run, kept
+    from the verdict rather than simulated again: the same positions and metrics."""
+    obs, result, judged = stochastic_case
+    prepared, _ = prepare_observation(obs, result.sim)
+    initial, heads = fresh_inputs(prepared, result.search, result.sim, confidence_seeds(3, 1)[0])
+    rows = encode_batch([result.tree])
+    again = simulate(rows, initial[:1], heads[:1], result.sim)[0]
+    assert np.array_equal(judged.run_positions, again)
+    sensing, period = result.sim.sensing_distance, result.sim.period
+    metrics = compute_metrics(again, sensing_distance=sensing, period=period)
+    assert np.array_equal(judged.run_metrics[0], metrics)

@@ -43,7 +43,7 @@ from swarmrules.search import Evaluator, prepare_observation
 from swarmrules.search.cluster import measure
 from swarmrules.search.extract import ExtractionResult, initial_states
 from swarmrules.simulation import draw_headings, simulate
-from swarmrules.trees import ACTIONS, Tree, encode_batch
+from swarmrules.trees import ACTIONS, Tree
 
 __all__ = [
     "GAP_FLOOR",
@@ -207,20 +207,22 @@ def fresh_inputs(
 
 
 def replicate_scores(
-    trees: list, evaluators, norm: Normaliser, progress=None
+    trees: list, evaluators, norm: Normaliser, progress=None, first_run=None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Scores (trees, seed sets) and the chosen tree's (trees[0]) runs (runs, frames, C).
 
     evaluators: one per fresh seed set (any iterable; built as it is consumed), each the
     search's own kind of evaluator, given the search's normaliser here: its scoring code
     is the search's, so a score here is one more draw of the search's fitness. The
-    paper grammar's evaluators are pooled (``PooledRuns``); others score one by one."""
+    paper grammar's evaluators are pooled (``PooledRuns``); others score one by one.
+    first_run: a list to which the pooled verdict appends the positions (frames, agents,
+    2) of the chosen tree's first run on the first seed set (the report's animation)."""
     columns, runs = [], []
     pool = None
     for evaluator in evaluators:
         evaluator.norm = norm
         if pool is None and _poolable(evaluator):
-            pool = PooledRuns(trees, evaluator.max_runs, progress)
+            pool = PooledRuns(trees, evaluator.max_runs, progress, first_run)
         if pool is not None:
             pool.add(evaluator)
             continue
@@ -258,8 +260,8 @@ class PooledRuns:
     ``add`` takes the seed sets' evaluators in order; ``finish`` gives what
     ``replicate_scores`` returns, per seed set: the scores and the chosen tree's runs."""
 
-    def __init__(self, trees: list, max_runs: int, progress=None) -> None:
-        self.trees, self.progress = trees, progress
+    def __init__(self, trees: list, max_runs: int, progress=None, first_run=None) -> None:
+        self.trees, self.progress, self.first_run = trees, progress, first_run
         # half the evaluator's batch: the waiting seed sets' heading streams (at most
         # a batch and one set's) are held beside the batch's own copy of them
         self.batch = max(1, min(POOLED_RUNS, max_runs // 2))
@@ -279,7 +281,9 @@ class PooledRuns:
         keys = []
         for row, rep, t in zip(rows, reps, tree_of, strict=True):
             key = self._shared_key(evaluator, row, t) or (self.added, len(keys))
-            if key not in self.shared and key not in self.queued:
+            if self.first_run is not None and self.added == 0 and not keys:
+                self._keep_positions(key, evaluator, row, rep)
+            elif key not in self.shared and key not in self.queued:
                 self.pending.append((key, evaluator, row, rep))
                 self.queued.add(key)
             keys.append(key)
@@ -293,6 +297,17 @@ class PooledRuns:
         if not self.fixed[tree] or len(evaluator.initial) != 1:
             return None
         return ("fixed", row.tobytes(), evaluator.initial.tobytes())
+
+    def _keep_positions(self, key, evaluator, row: np.ndarray, rep: int) -> None:
+        """Simulate the first run alone, keeping its positions for ``first_run`` (the
+        same metrics as in a batch: a batch equals a loop of single runs)."""
+        init = evaluator.initial[rep % len(evaluator.initial)][None]
+        pos = simulate(row[None], init, evaluator.headings[rep][None], evaluator.config)
+        sensing, period = evaluator.metric_sensing, evaluator.config.period
+        metrics = compute_metrics(pos, sensing_distance=sensing, period=period)
+        evaluator.runs += 1
+        (self.shared if key[0] == "fixed" else self.done)[key] = metrics[0]
+        self.first_run.append(pos[0])
 
     def _flush(self) -> None:
         """Simulate what is pending, then score every seed set that is complete."""
@@ -474,10 +489,13 @@ def judge(
     the top ``alternatives`` trees of ``result`` scored by ``evaluators`` (one per fresh
     seed set, the search's kind), with the search's normaliser. Keywords: ``channels``
     (names of observed's columns), ``equivalent`` (trees moving like the chosen one),
-    ``signature`` and ``complexity`` (see ``_alternatives``), ``progress``."""
+    ``signature`` and ``complexity`` (see ``_alternatives``), ``progress``, ``first_run``
+    (see ``replicate_scores``)."""
     trees, search_fitness = _candidates(result, alternatives)
     norm = result.normaliser  # fixed by the search: fresh scores are comparable
-    scores, runs = replicate_scores(trees, evaluators, norm, kw.get("progress"))
+    scores, runs = replicate_scores(
+        trees, evaluators, norm, kw.get("progress"), kw.get("first_run")
+    )
     alts = _alternatives(trees, search_fitness, scores, kw.get("signature"), kw.get("complexity"))
     equivalent = kw.get("equivalent", [])
     fid = fidelity(observed, runs, norm, kw.get("channels", CHANNELS))
@@ -512,6 +530,7 @@ def assess(
     inputs = (first if i == 0 else fresh_inputs(obs, search, sim, s) for i, s in enumerate(sets))
     evaluators = (Evaluator(observed, i, h, sim, score=search.score) for i, h in inputs)
     equivalent = equivalent_trees(result.tree)
+    first_run: list = []  # the verdict's first run of the chosen tree, kept whole
     conf, runs = judge(
         result,
         evaluators,
@@ -520,7 +539,7 @@ def assess(
         seeds=seeds,
         equivalent=equivalent,
         progress=progress,
+        first_run=first_run,
     )
-    initial, heads = first
-    positions = simulate(encode_batch([result.tree]), initial[:1], heads[:1], sim)[0]
+    positions = first_run[0]  # the verdict's Evaluators are pooled: it is there
     return Assessment(conf, obs, sim, observed, runs, positions, result.normaliser)
