@@ -297,10 +297,16 @@ def _run_paper(args, search: SearchConfig, traj, given):
     result, obs = found.result, found.obs
     for w in result.warnings:
         warn(w)
+    start = time.perf_counter()
     judged = _verdict_bar(args, assess, result, obs)
+    verdict_seconds = time.perf_counter() - start
     record = {"grammar": "paper"} | result.to_dict(top=args.top)
     record["paper_tree"] = record["tree"]  # as the extended grammar's record says it
-    record["timings"] = {"infer_world": found.infer_seconds, "total": result.seconds}
+    record["timings"] = {
+        "infer_world": found.infer_seconds,
+        "total": result.seconds,  # the search, the world and the sensing fit
+        "verdict": verdict_seconds,  # the fresh seed sets, the fidelity and its run
+    }
     return record, judged, found.world
 
 
