@@ -43,7 +43,7 @@ from swarmrules.search import Evaluator, prepare_observation
 from swarmrules.search.cluster import measure
 from swarmrules.search.extract import ExtractionResult, initial_states
 from swarmrules.simulation import draw_headings, simulate
-from swarmrules.trees import ACTIONS, Tree
+from swarmrules.trees import ACTIONS, Tree, encode_batch
 
 __all__ = [
     "GAP_FLOOR",
@@ -541,5 +541,9 @@ def assess(
         progress=progress,
         first_run=first_run,
     )
-    positions = first_run[0]  # the verdict's Evaluators are pooled: it is there
+    if first_run:  # kept by the pooled verdict
+        positions = first_run[0]
+    else:  # not pooled (benchmarks/bench_verdict_pool.py): the same run again
+        initial, heads = first
+        positions = simulate(encode_batch([result.tree]), initial[:1], heads[:1], sim)[0]
     return Assessment(conf, obs, sim, observed, runs, positions, result.normaliser)
