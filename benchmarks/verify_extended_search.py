@@ -2,9 +2,10 @@
 for bit under two git revisions.
 
 Runs small extractions (GP 20 x 4, one polish start, 20 agents, 60 ticks, search seed 1)
-of planted extended targets with the ``src`` of ``--base`` and of ``--head`` (default:
-the working tree), each in a subprocess, and compares every evaluated tree's score
-(as float hex), the answer, the seed noise, the fit against complexity and the history::
+of planted extended targets, with walls and (``PERIODIC``) on a torus, with the ``src``
+of ``--base`` and of ``--head`` (default: the working tree), each in a subprocess, and
+compares every evaluated tree's score (as float hex), the answer, the seed noise, the
+fit against complexity and the history::
 
     .venv/bin/python benchmarks/verify_extended_search.py --base 29ce461 --head 816bbf3
 
@@ -21,6 +22,7 @@ from pathlib import Path
 from verify_walls import base_parser, run_base
 
 TARGETS = (0, 3, 7, 11)
+PERIODIC = (0, 7)  # also run on a torus (the periodic kernels and motion channels)
 
 
 def run_cases(_: Path, target: Path) -> None:
@@ -33,15 +35,17 @@ def run_cases(_: Path, target: Path) -> None:
     from swarmrules.search.gp import GPConfig
     from swarmrules.simulation.extended import simulate_nodes
 
-    cfg = SimConfig(agents=20, ticks=60)
+    walls = SimConfig(agents=20, ticks=60)
+    torus = SimConfig(agents=20, ticks=60, boundary="periodic")
+    cases = [(str(k), k, walls) for k in TARGETS] + [(f"{k}p", k, torus) for k in PERIODIC]
     out = {}
-    for k in TARGETS:
+    for name, k, cfg in cases:
         tree, init, h0, heads = bench.planted(k, cfg)
         pos = simulate_nodes([tree], init[None], h0[None], heads[None], cfg)[0]
         obs = Trajectory(positions=pos, dt=1.0, arena=cfg.arena)
         gp = GPConfig(population=20, generations=4)
         res = extract_extended(obs, SearchConfig(seed=1), cfg, gp, polish=1)
-        out[k] = {
+        out[name] = {
             "tree": res.tree.text,
             "fitness": res.fitness.hex(),
             "noise": res.noise.hex(),
@@ -73,6 +77,7 @@ def main() -> None:
     trees = sum(len(before[k]["ranking"]) for k in before)
     print(f"{len(same)} of {len(before)} extractions bit for bit equal ({trees} trees scored)")
     print(f"{args.base} against {args.head or 'the working tree'}; planted targets {TARGETS}")
+    print(f"(walls), {PERIODIC} (torus); differing: {sorted(set(before) - set(same))}")
     sys.exit(0 if len(same) == len(before) else 1)
 
 

@@ -24,7 +24,7 @@ from swarmrules.search.extract import _streams, candidate_config, prepare_observ
 from swarmrules.search.gp import GeneticProgram, GPConfig, leaf_options, local_search
 from swarmrules.search.memory import check_extraction
 from swarmrules.simulation import draw_headings, random_initial_positions
-from swarmrules.simulation.extended import simulate_nodes, step_headings, unit_headings
+from swarmrules.simulation.extended import simulate_rows, step_headings, unit_headings
 from swarmrules.trees import ACTIONS
 from swarmrules.trees.extended import Node, canonical, from_paper, parse_node, sequence
 from swarmrules.trees.tree import Tree
@@ -71,15 +71,16 @@ class ExtEvaluator(Evaluator):
         counts = [self.replicates(t) for t in trees]
         windows = self.initial.shape[1]
         chunk = max(1, self.max_runs // windows)
-        rows = [t for t, c in zip(trees, counts, strict=True) for _ in range(c)]
+        which = np.repeat(np.arange(len(trees)), counts)  # each run's tree
         reps = np.concatenate([np.arange(c) for c in counts])
         out = []
-        for s in range(0, len(rows), chunk):
+        for s in range(0, len(which), chunk):
             r = reps[s : s + chunk]
+            w = which[s : s + chunk]
             starts = r % len(self.initial)
-            batch = [t for t in rows[s : s + chunk] for _ in range(windows)]
-            pos = simulate_nodes(
-                batch,
+            pos = simulate_rows(  # each tree of the chunk encoded once for its windows
+                trees[w[0] : w[-1] + 1],
+                np.repeat(w - w[0], windows),
                 self.initial[starts].reshape(-1, *self.initial.shape[2:]),
                 self.heading0[starts].reshape(-1, *self.heading0.shape[2:]),
                 self.window_headings[r].reshape(-1, *self.window_headings.shape[2:]),
@@ -89,7 +90,7 @@ class ExtEvaluator(Evaluator):
                 pos, self.channels, sensing_distance=self.metric_sensing, period=self.config.period
             )
             out.append(m.reshape(len(r), -1, m.shape[-1]))
-        self.runs += len(rows)
+        self.runs += len(which)
         return np.split(np.concatenate(out), np.cumsum(counts)[:-1])
 
     def __call__(self, trees: Sequence[Node]) -> np.ndarray:

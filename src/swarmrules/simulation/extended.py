@@ -27,6 +27,7 @@ from swarmrules.trees.extended import EXT_ACTIONS, Node, encode_nodes
 
 __all__ = [
     "simulate_nodes",
+    "simulate_rows",
     "simulate_ext_batch",
     "step_headings",
     "unit_headings",
@@ -45,6 +46,9 @@ _MAX_DEPTH = 64
 # took over half the time of a window's ticks; only ``simulate_ext_one`` allocates.
 _jit = numba.njit(cache=True, error_model="numpy", _nrt=False)
 _allocating = numba.njit(cache=True, error_model="numpy")
+# the per-agent steps are inlined into the tick loop (numba IR inlining; the arithmetic
+# is the same): a call passed every array as its fields, tens of arguments per agent
+_inline = numba.njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 
 
 _image = pk._image  # the paper kernel's minimum image (the displacement itself with walls)
@@ -103,7 +107,7 @@ def _wall_distance(x, y, width, height):
     return min(min(x, width - x), min(y, height - y))
 
 
-@_jit
+@_inline
 def _condition(code, p0, p1, xs, ys, hx, hy, n, i, width, height, period):
     """A condition leaf's result for agent i (True: SUCCESS)."""
     if code == _NEAR:
@@ -123,7 +127,7 @@ def _condition(code, p0, p1, xs, ys, hx, hy, n, i, width, height, period):
     return dot < math.cos(p0)
 
 
-@_jit
+@_inline
 def _action_vector(code, p0, xs, ys, hx, hy, n, i, width, height, period):
     """The unit (or zero) vector of one of the new vector actions for agent i."""
     if code == _ALIGN:  # the mean heading of the agents within d, its own included
@@ -158,7 +162,7 @@ def _action_vector(code, p0, xs, ys, hx, hy, n, i, width, height, period):
     return _unit(wx, wy)
 
 
-@_jit
+@_inline
 def _tick_tree(nodes, size, i, xs, ys, hx, hy, n, width, height, period, counts, ext, stack):
     """Tick agent i's tree: paper action counts into ``counts`` (N_EXT_ACTIONS,), the sum
     of the new vector actions into ext[0:2], whether any ran into ext[2], stop into
@@ -216,7 +220,7 @@ def _tick_tree(nodes, size, i, xs, ys, hx, hy, n, width, height, period, counts,
             return
 
 
-@_jit
+@_inline
 def _paper_sum(c, i, xs, ys, seen, sep, near, cos_h, sin_h):
     """Agent i's paper-action vector: ``kernels.desired_rows``'s terms and order."""
     vx = 0.0
@@ -455,20 +459,14 @@ def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None):
 
 
 def encode_node_batch(trees: list[Node], step: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
-    """The trees, as given, as (batch, nodes, 5) rows and their sizes; distances are
-    ``step`` (speed x tick) times their parameter. A tree object repeated in the batch
-    (the search's windows and replicates) is encoded once."""
-    first: dict[int, int] = {}
-    for t in trees:
-        first.setdefault(id(t), len(first))
-    rows = [encode_nodes(t, step) for t in {id(t): t for t in trees}.values()]
+    """The trees, as given, as (trees, nodes, 5) rows and their sizes; distances are
+    ``step`` (speed x tick) times their parameter."""
+    rows = [encode_nodes(t, step) for t in trees]
     width = max((len(r) for r in rows), default=1)
-    unique = np.zeros((len(rows), width, 5))
+    nodes = np.zeros((len(rows), width, 5))
     for b, r in enumerate(rows):
-        unique[b, : len(r)] = r
-    index = np.array([first[id(t)] for t in trees], dtype=np.int64)
-    sizes = np.array([len(r) for r in rows], dtype=np.int64)
-    return unique[index], sizes[index]
+        nodes[b, : len(r)] = r
+    return nodes, np.array([len(r) for r in rows], dtype=np.int64)
 
 
 def simulate_nodes(
@@ -483,19 +481,39 @@ def simulate_nodes(
 
     initial (batch, N, 2); heading0 (batch, N, 2) initial headings as unit vectors (see
     ``unit_headings``); headings (batch, ticks, N) the random action's angles. Returns
-    positions (batch, ticks + 1, N, 2)."""
+    positions (batch, ticks + 1, N, 2). A tree object repeated in the batch is encoded
+    once."""
+    first: dict[int, int] = {}
+    index = np.array([first.setdefault(id(t), len(first)) for t in trees], dtype=np.int64)
+    unique = list({id(t): t for t in trees}.values())
+    return simulate_rows(unique, index, initial, heading0, headings, config)
+
+
+def simulate_rows(
+    trees: list[Node],
+    index: np.ndarray,
+    initial: np.ndarray,
+    heading0: np.ndarray,
+    headings: np.ndarray,
+    config: SimConfig,
+) -> np.ndarray:
+    """``simulate_nodes`` of the batch ``[trees[k] for k in index]``, each tree encoded
+    once (the search's windows and replicates repeat a tree many times)."""
     initial = np.ascontiguousarray(wrap_positions(np.asarray(initial, float), config))
     heading0 = np.ascontiguousarray(heading0, dtype=np.float64)
     headings = np.ascontiguousarray(_wrap_headings(np.asarray(headings, float)))
+    index = np.asarray(index, dtype=np.int64)
     batch, agents = initial.shape[0], initial.shape[1]
-    if len(trees) != batch or heading0.shape != (batch, agents, 2) or headings.shape[0] != batch:
+    if len(index) != batch or heading0.shape != (batch, agents, 2) or headings.shape[0] != batch:
         raise InputError("need one tree, start, initial headings and heading stream per row")
-    if any(t.depth >= _MAX_DEPTH for t in {id(t): t for t in trees}.values()):
+    if batch and (index.min() < 0 or index.max() >= len(trees)):
+        raise InputError("tree index out of range")
+    if any(t.depth >= _MAX_DEPTH for t in trees):
         raise InputError(f"trees deeper than {_MAX_DEPTH - 1} levels cannot be simulated")
-    nodes, sizes = encode_node_batch(trees, config.speed * config.tick)
     out = np.empty((batch, headings.shape[1] + 1, agents, 2))
     if batch == 0:
         return out
+    nodes, sizes = encode_node_batch(trees, config.speed * config.tick)
     run = simulate_ext_batch if config.period is None else simulate_ext_batch_periodic
-    run(nodes, sizes, initial, heading0, headings, _kernel_params(config), out)
+    run(nodes[index], sizes[index], initial, heading0, headings, _kernel_params(config), out)
     return out
