@@ -5,7 +5,7 @@ exactly one mode window apart, tori and their seams, one or two agents."""
 import numpy as np
 import pytest
 
-from swarmrules.metrics import compute_metrics
+from swarmrules.metrics import close, compute_metrics, pairs
 from swarmrules.metrics import kernels as mk
 
 
@@ -78,3 +78,39 @@ def test_batch_equals_loop_above_the_threshold():
         assert np.array_equal(batch[b], compute_metrics(pos[b]))
         brute, _ = _both(pos[b])
         assert np.array_equal(batch[b], brute)
+
+
+@pytest.mark.parametrize("spread", [1e-310, 0.0, 1.0, 1e6])
+def test_resort_sorts_from_any_previous_order(spread):
+    # the bucket sort of the mode counts: sorted from a previous order, from none (-1),
+    # on ranges too small to cut into buckets (subnormal), one value, and two far clusters
+    rng = np.random.default_rng(5)
+    n = 257
+    u = rng.uniform(0, 1, n) * spread
+    u[:40] += 1e9 * spread  # a far cluster
+    u[40:60] = u[60]  # exact ties
+    for previous in (np.full(n, -1), rng.permutation(n), np.argsort(u + rng.normal(0, 0.01, n))):
+        order = previous.astype(np.int64)
+        pairs._resort(u, order, n, np.empty(3 * n, dtype=np.int64))
+        assert sorted(order.tolist()) == list(range(n))
+        assert np.all(np.diff(u[order]) >= 0)
+
+
+@pytest.mark.parametrize("period", [None, (30.0, 30.0)])
+def test_grouped_close_pairs_of_a_drifting_swarm(period):
+    # groups that move together are decided frame by frame from their offsets
+    # (close.py); the counts equal the pass over all pairs
+    rng = np.random.default_rng(11)
+    n, fp = 300, 16
+    start = rng.uniform(0, 30, (n, 2))
+    drift = np.arange(fp)[None, :, None] * np.array([0.9, -0.4])
+    rows = start[:, None] + drift + rng.normal(0, 0.05, (n, fp, 2)).cumsum(1)
+    x, y = np.ascontiguousarray(rows[..., 0]), np.ascontiguousarray(rows[..., 1])
+    beta2 = mk.sq_bound_lt(11.0)
+    counts = []
+    for kernel in (pairs.close_pairs, close.close_pairs):
+        out = np.zeros(fp)
+        kernel(x, y, n, fp, beta2, out, period)
+        counts.append(out)
+    assert np.array_equal(*counts)
+    assert 0 < counts[0][0] < pairs.PAIR_SHIFT * n * (n - 1) / 2

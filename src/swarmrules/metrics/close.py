@@ -33,7 +33,7 @@ from swarmrules.metrics.pairs import PAIR_SHIFT, image
 __all__ = ["FRAMES", "GROUP", "close_pairs"]
 
 FRAMES = 8  # frames per block: the tests are vectorised over them
-GROUP = 16  # agents per group, on average
+GROUP = 8  # agents per group, on average
 _MARGIN = 1e-9
 _REL = 1e-12  # relative slack of the squared bounds
 
@@ -116,23 +116,63 @@ def _test(GX, GY, gi, p0, p1, q0, q1, same, beta2, period, hits):
 
 
 @numba.njit(cache=True)
-def _boxes(GX, GY, start, groups, box):
-    """box[g] = (x0, x1, y0, y1) of group g over the block's frames; returns the
+def _boxes(GX, GY, start, groups, box, rel):
+    """box[g] = (x0, x1, y0, y1) of group g over the block's frames, rel[g] the same of
+    its agents' offsets from its first agent (its anchor) frame by frame; returns the
     largest coordinate magnitude."""
     big = 0.0
     for g in range(groups):
-        x0 = y0 = np.inf
-        x1 = y1 = -np.inf
+        x0 = y0 = u0 = v0 = np.inf
+        x1 = y1 = u1 = v1 = -np.inf
+        a = start[g]
         for p in range(start[g], start[g + 1]):
             for t in range(FRAMES):
                 x0 = min(x0, GX[p, t])
                 x1 = max(x1, GX[p, t])
                 y0 = min(y0, GY[p, t])
                 y1 = max(y1, GY[p, t])
+                u = GX[p, t] - GX[a, t]
+                v = GY[p, t] - GY[a, t]
+                u0 = min(u0, u)
+                u1 = max(u1, u)
+                v0 = min(v0, v)
+                v1 = max(v1, v)
         box[g, 0], box[g, 1], box[g, 2], box[g, 3] = x0, x1, y0, y1
+        rel[g, 0], rel[g, 1], rel[g, 2], rel[g, 3] = u0, u1, v0, v1
         if start[g + 1] > start[g]:
             big = max(big, abs(x0), abs(x1), abs(y0), abs(y1))
     return big
+
+
+@numba.njit(cache=True, inline="always")
+def _classify(lo_x, hi_x, lo_y, hi_y, eps, lo2, hi2):
+    """1 surely within the threshold, -1 surely beyond, 0 unsure, from the bounds of
+    |image(d)| on each axis (widened by eps)."""
+    lo_x, lo_y = max(lo_x - eps, 0.0), max(lo_y - eps, 0.0)
+    hi_x, hi_y = hi_x + eps, hi_y + eps
+    if lo_x * lo_x + lo_y * lo_y > lo2:
+        return -1
+    if hi_x * hi_x + hi_y * hi_y < hi2:
+        return 1
+    return 0
+
+
+@numba.njit(cache=True)
+def _by_frame(GX, GY, a, b, rel, g, h, eps, lo2, lo_hi2, lx, ly, within):
+    """Whether groups g and h (anchors a, b) are surely within or surely beyond the
+    threshold at each frame of the block, from the anchors' offset at that frame and
+    the groups' boxes of offsets from their anchors (tight when the groups move
+    together); within[t] = 1 where surely within. False when some frame is unsure."""
+    for t in range(FRAMES):
+        dx = GX[b, t] - GX[a, t]
+        dy = GY[b, t] - GY[a, t]
+        lo_x, hi_x = _axis_bounds(dx + rel[h, 0] - rel[g, 1], dx + rel[h, 1] - rel[g, 0], lx)
+        lo_y, hi_y = _axis_bounds(dy + rel[h, 2] - rel[g, 3], dy + rel[h, 3] - rel[g, 2], ly)
+        k = _classify(lo_x, hi_x, lo_y, hi_y, eps, lo2, lo_hi2)
+        if k == 0:
+            return False
+        within[t] = 1.0 if k == 1 else 0.0
+    return True
 
 
 @numba.njit(cache=True)
@@ -151,6 +191,8 @@ def close_pairs(X, Y, n, fp, beta2, pairs, period=None):
     GX = np.empty((n, FRAMES))
     GY = np.empty((n, FRAMES))
     box = np.empty((n // GROUP + 1, 4))
+    rel = np.empty((n // GROUP + 1, 4))
+    within = np.empty(FRAMES)
     hits = np.zeros(FRAMES)  # float: the select vectorises; exact below 2**53
     hi2 = beta2 * (1.0 - _REL)
     lo2 = beta2 * (1.0 + _REL)
@@ -160,7 +202,7 @@ def close_pairs(X, Y, n, fp, beta2, pairs, period=None):
             for t in range(FRAMES):
                 GX[p, t] = X[perm[p], t0 + t]
                 GY[p, t] = Y[perm[p], t0 + t]
-        big = _boxes(GX, GY, start, groups, box)
+        big = _boxes(GX, GY, start, groups, box, rel)
         eps = _MARGIN * (big + lx + ly)
         hits[:] = 0
         full = 0
@@ -172,14 +214,16 @@ def close_pairs(X, Y, n, fp, beta2, pairs, period=None):
                     continue
                 lo_x, hi_x = _axis_bounds(box[h, 0] - box[g, 1], box[h, 1] - box[g, 0], lx)
                 lo_y, hi_y = _axis_bounds(box[h, 2] - box[g, 3], box[h, 3] - box[g, 2], ly)
-                lo_x, lo_y = max(lo_x - eps, 0.0), max(lo_y - eps, 0.0)
-                hi_x, hi_y = hi_x + eps, hi_y + eps
-                if lo_x * lo_x + lo_y * lo_y > lo2:
+                k = _classify(lo_x, hi_x, lo_y, hi_y, eps, lo2, hi2)
+                if k == -1:
                     continue  # surely beyond
-                if hi_x * hi_x + hi_y * hi_y < hi2:  # surely within
-                    m = p1 - p0
-                    full += m * (m - 1) // 2 if g == h else m * (q1 - q0)
-                    continue
-                _test(GX, GY, perm, p0, p1, q0, q1, g == h, beta2, period, hits)
+                m = (p1 - p0) * (p1 - p0 - 1) // 2 if g == h else (p1 - p0) * (q1 - q0)
+                if k == 1:  # surely within
+                    full += m
+                elif g != h and _by_frame(GX, GY, p0, q0, rel, g, h, eps, lo2, hi2, lx, ly, within):
+                    for t in range(FRAMES):
+                        hits[t] += m * within[t]
+                else:
+                    _test(GX, GY, perm, p0, p1, q0, q1, g == h, beta2, period, hits)
         for t in range(FRAMES):
             pairs[t0 + t] += PAIR_SHIFT * (full + hits[t])

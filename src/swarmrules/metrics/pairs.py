@@ -160,7 +160,7 @@ def _window_counts(raw, u, n, w, length, margin, counts, s_ext, p_ext, order):
     ties are ordered, so it is sorted again from there."""
     if not w > 2.0 * margin or (length > 0.0 and not w + margin < 0.5 * length):
         return False
-    _resort(u, order, n)
+    _resort(u, order, n, p_ext)
     copies = 1 if length == 0.0 else 3
     for c in range(copies):
         shift = 0.0 if copies == 1 else (c - 1) * length
@@ -191,14 +191,40 @@ def _window_counts(raw, u, n, w, length, margin, counts, s_ext, p_ext, order):
 
 
 @numba.njit(cache=True)
-def _resort(u, order, n):
-    """Sort ``order`` by u (ties in any order): an insertion sort from the previous
-    frame's order, which agents moving a step leave almost sorted, or a full sort on
-    the first frame or when the insertion sort would shift more than 8n agents."""
-    moved = 0 if order[0] >= 0 else 8 * n + 1
+def _resort(u, order, n, work):
+    """Sort ``order`` by u (ties in any order). The agents are first dealt, in the
+    previous frame's order (index order on the first frame, ``order[0] < 0``), into n
+    buckets of equal width by u (a counting sort, O(n)); the buckets keep u's order and
+    each holds about one agent, or agents left nearly sorted by the previous frame, so
+    an insertion sort finishes it. A full sort when it would shift more than 8n agents
+    (or u's range is too small to be cut). ``work``: at least 2n + 1 integers."""
+    lo = u[0]
+    hi = u[0]
+    for i in range(n):
+        lo = min(lo, u[i])
+        hi = max(hi, u[i])
+    scale = (n - 1) / (hi - lo) if hi > lo else 0.0
+    if not scale < 1e300:
+        order[:n] = np.argsort(u[:n], kind="mergesort")
+        return
+    start = work[: n + 1]
+    dealt = work[n + 1 : 2 * n + 1]
+    start[:] = 0
+    for i in range(n):
+        start[int((u[i] - lo) * scale) + 1] += 1
+    for k in range(n):
+        start[k + 1] += start[k]
+    previous = order[0] >= 0
+    for p in range(n):
+        a = order[p] if previous else p
+        k = int((u[a] - lo) * scale)
+        dealt[start[k]] = a
+        start[k] += 1
+    moved = 0
+    order[0] = dealt[0]
     k = 1
     while k < n and moved <= 8 * n:
-        a = order[k]
+        a = dealt[k]
         v = u[a]
         j = k - 1
         while j >= 0 and u[order[j]] > v:
@@ -207,9 +233,8 @@ def _resort(u, order, n):
         order[j + 1] = a
         moved += k - 1 - j
         k += 1
-    if moved <= 8 * n:
-        return
-    order[:n] = np.argsort(u[:n], kind="mergesort")
+    if moved > 8 * n:
+        order[:n] = np.argsort(u[:n], kind="mergesort")
 
 
 @numba.njit(cache=True, inline="always")
