@@ -65,7 +65,7 @@ LANES = 8  # frames are padded to a multiple of this (one AVX-512 vector of floa
 # n (n - 1) / 2 < PAIR_SHIFT (2**26), so the packed pair counts stay exact.
 MAX_AGENTS = 10_000
 PAIRS_MIN = 500  # from this many agents the pairwise pass goes frame by frame (pairs.py)
-GROUPS_MIN = 4000  # ... and the close pairs by groups and blocks of frames (close.py)
+GROUPS_MIN = 2000  # ... and the close pairs by groups and blocks of frames (close.py)
 CHUNK = 16  # trajectories per prange task (one scratch allocation each) ...
 CHUNK_AGENTS = 100  # ... of fewer agents; bigger ones one per task, so that a small
 # batch (the verdict's 20 runs) is shared evenly between the cores
