@@ -10,7 +10,9 @@ table and the exponent of a least-squares fit of log time on log N above 300 age
 
 ``--crossover`` times both paths of each kernel (brute force and cell lists, the
 ``GRID_MIN`` / ``PAIRS_MIN`` thresholds) from 64 to 1,024 agents instead.
-``--json`` prints the figures as one JSON object.
+``--json`` prints the figures as one JSON object; ``--cpu`` times the process's CPU
+seconds instead of wall seconds (one thread: the same on a quiet machine, less inflated
+by other processes on a loaded one).
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from swarmrules.simulation import random_initial_positions, simulate  # noqa: E4
 from swarmrules.simulation.simulate import _kernel_params  # noqa: E402
 from swarmrules.trees import encode_batch, random_trees  # noqa: E402
 
+CLOCK = time.perf_counter  # time.process_time with --cpu
 SIZES = (20, 100, 300, 1000, 3000, 10000)
 SWARMS = {20: 400, 100: 100, 300: 24, 1000: 8, 3000: 3, 10000: 2}
 TICKS = 100
@@ -59,11 +62,11 @@ def per_swarm(agents: int, boundary: str) -> dict:
     leaves, init, heads = inputs(agents, swarms, cfg)
     best_sim = best_met = np.inf
     for _ in range(3 if agents <= 300 else 1):
-        t0 = time.perf_counter()
+        t0 = CLOCK()
         pos = simulate(leaves, init, heads, cfg)
-        t1 = time.perf_counter()
+        t1 = CLOCK()
         compute_metrics(pos, sensing_distance=cfg.sensing_distance, period=cfg.period)
-        t2 = time.perf_counter()
+        t2 = CLOCK()
         best_sim = min(best_sim, (t1 - t0) / swarms)
         best_met = min(best_met, (t2 - t1) / swarms)
     return {"agents": agents, "sim": best_sim, "metrics": best_met, "both": best_sim + best_met}
@@ -121,7 +124,11 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="up to 1,000 agents only")
     parser.add_argument("--crossover", action="store_true", help="time both paths, 64-1,024")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--cpu", action="store_true", help="CPU seconds, not wall seconds")
     args = parser.parse_args()
+    if args.cpu:
+        global CLOCK
+        CLOCK = time.process_time
     warm_up(args.boundary)
     if args.crossover:
         rows = crossover(args.boundary)
@@ -139,7 +146,9 @@ def main() -> None:
     rows = [per_swarm(n, args.boundary) for n in sizes]
     fit = {key: exponent(rows, key) for key in ("sim", "metrics", "both")}
     if args.json:
-        print(json.dumps({"rows": rows, "exponent_above_300": fit, "boundary": args.boundary}))
+        clock = "cpu" if args.cpu else "wall"
+        print(json.dumps({"rows": rows, "exponent_above_300": fit, "boundary": args.boundary,
+                          "clock": clock}))  # fmt: skip
         return
     print(f"| agents | simulation | metrics | both |  ({args.boundary}, one thread, per swarm)")
     print("|---|---|---|---|")

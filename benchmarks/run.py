@@ -102,6 +102,7 @@ def main() -> None:
         ("one extraction, GA defaults", f"{ext['mean']:.3f} s (max {ext['max']:.3f})", "<= 1 s"),
         ("first call, empty numba cache", f"{cold:.1f} s", "reported"),
         ("first call, warm numba cache", f"{warm:.1f} s", "reported"),
+        ("numba compile (empty - warm)", f"{cold - warm:.1f} s", "reported"),
     ]
     width = max(len(r[0]) for r in rows)
     print(f"{'benchmark':<{width}}  {'measured':<28}  target")
