@@ -11,6 +11,11 @@ a block bounds the distances of its agents to another group's at every frame of 
 
 * two groups surely within the threshold count all their pairs at once;
 * two groups surely beyond it count none;
+* failing that, each frame of the block is bounded on its own, from the offset between
+  the two groups' anchors (their first agents) at that frame and each group's box of
+  offsets from its anchor over the block: groups that move together stay as tight as
+  at rest, so a pair surely within, or surely beyond, at every frame is counted whole
+  frame by frame;
 * the others have each pair tested at each frame of the block, vectorised over the
   frames, as the brute-force pass does.
 
@@ -32,8 +37,8 @@ from swarmrules.metrics.pairs import PAIR_SHIFT, image
 
 __all__ = ["FRAMES", "GROUP", "close_pairs"]
 
-FRAMES = 8  # frames per block: the tests are vectorised over them
-GROUP = 8  # agents per group, on average
+FRAMES = 8  # frames per block, vectorised over; must divide kernels.LANES (fp its multiple)
+GROUP = 8  # agents per group, on average (16: 1.2-2 times slower at 3,000-10,000)
 _MARGIN = 1e-9
 _REL = 1e-12  # relative slack of the squared bounds
 

@@ -13,8 +13,9 @@ pairs that cannot matter:
 * mode counts (others within the open window ``w`` along one axis): the agents sorted
   by that coordinate; those clearly inside the window are counted by their ranks, those
   within a rounding margin of its edges get the exact test;
-* mode counts: the sorted order is kept from frame to frame (an insertion sort from
-  the previous frame's order; counts do not depend on how ties are ordered);
+* mode counts: the sorted order is kept from frame to frame (the previous frame's
+  order dealt into buckets of equal width, then an insertion sort; counts do not depend
+  on how ties are ordered);
 * close pairs (closer than the first frame's mean pair distance, about half the swarm's
   size): below ``GROUPS_MIN`` agents a pass over all pairs, vectorised over frames
   (``close_pairs``), from there by groups and blocks of frames (``metrics.close``);
