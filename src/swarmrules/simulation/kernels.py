@@ -387,14 +387,15 @@ def desired_rows(counts, n, cos_h, sin_h, d_sense2, perc2, tx, ty, work, period=
         elif perc2 == np.inf:  # on a torus every minimum image: no grid helps
             seen_sums(xs, ys, n, perc2, *seen, period)
         else:
-            seen_sums_grid(xs, ys, n, perc2, *seen, period, grid)
+            # (d2 >= -1: no lower bound)
+            neighbour_sums_grid(xs, ys, n, perc2, -1.0, seen[0], seen[1], period, grid, seen[2])
         add_aggregation(xs, ys, *seen, counts[AGGREGATION], counts[DISPERSION], vx, vy)
     if counts[SEPARATION] > 0:
         sep = (work[_SEP_X], work[_SEP_Y])
         if grid is None:
             separation_sums(xs, ys, n, d_sense2, *sep, period)
         else:
-            separation_sums_grid(xs, ys, n, d_sense2, *sep, period, grid)
+            neighbour_sums_grid(xs, ys, n, d_sense2, _COINCIDENT2, *sep, period, grid)
         add_separation(*sep, counts[SEPARATION], vx, vy)
     if counts[CLUSTERING] > 0:
         near = (work[_NEAR_D2], work[_NEAR_X], work[_NEAR_Y])
@@ -901,53 +902,39 @@ def _neighbours(xs, ys, i, reach2, least2, grid, period):
 
 
 @_jit
-def separation_sums_grid(xs, ys, n, d_sense2, sep_x, sep_y, period, grid):
-    """``separation_sums`` through the grid: agent i's unit vectors from the others within
-    sensing distance, added in increasing index of the other agent."""
-    sep_x[:] = 0.0
-    sep_y[:] = 0.0
+def neighbour_sums_grid(xs, ys, n, reach2, least2, sum_x, sum_y, period, grid, count=None):
+    """Through the grid, for each agent i, a sum over the others j with least2 <= d2 <=
+    reach2, added in increasing index of j: with ``count`` None (``separation_sums``)
+    the unit vectors from them to i; with ``count`` (``seen_sums``, finite perception)
+    their positions (on a torus i's position less the minimum image of the offset),
+    and how many into ``count``. The choice is made by the argument's type."""
+    sum_x[:] = 0.0
+    sum_y[:] = 0.0
     sel = grid[4]
     for i in range(n):
         xi = xs[i]
         yi = ys[i]
-        k = _neighbours(xs, ys, i, d_sense2, _COINCIDENT2, grid, period)
+        k = _neighbours(xs, ys, i, reach2, least2, grid, period)
         sx = 0.0
         sy = 0.0
         for a in range(k):
             j = sel[a]
-            dx = _image(xi - xs[j], period, 0)
-            dy = _image(yi - ys[j], period, 1)
-            d = math.sqrt(dx * dx + dy * dy)
-            sx += dx / d
-            sy += dy / d
-        sep_x[i] = sx
-        sep_y[i] = sy
-
-
-@_jit
-def seen_sums_grid(xs, ys, n, perc2, seen_x, seen_y, seen_n, period, grid):
-    """``seen_sums`` through the grid (finite perception)."""
-    seen_x[:] = 0.0
-    seen_y[:] = 0.0
-    seen_n[:] = 0.0
-    sel = grid[4]
-    for i in range(n):
-        xi = xs[i]
-        yi = ys[i]
-        k = _neighbours(xs, ys, i, perc2, -1.0, grid, period)  # (d2 >= -1: no bound)
-        sx = 0.0
-        sy = 0.0
-        for a in range(k):
-            j = sel[a]
-            if period is None:
+            if count is None:
+                dx = _image(xi - xs[j], period, 0)
+                dy = _image(yi - ys[j], period, 1)
+                d = math.sqrt(dx * dx + dy * dy)
+                sx += dx / d
+                sy += dy / d
+            elif period is None:
                 sx += xs[j]
                 sy += ys[j]
             else:
                 sx += xi - _image(xi - xs[j], period, 0)
                 sy += yi - _image(yi - ys[j], period, 1)
-        seen_x[i] = sx
-        seen_y[i] = sy
-        seen_n[i] = float(k)
+        sum_x[i] = sx
+        sum_y[i] = sy
+        if count is not None:
+            count[i] = float(k)
 
 
 @_inline
