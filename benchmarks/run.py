@@ -6,7 +6,9 @@ on-disk numba cache and thread counts are controlled.
 - simulation + metrics throughput, 20 agents x 100 ticks, one thread (swarms/s/core);
 - one extraction with GA defaults, after compilation (wall seconds);
 - first-call compile time with an empty numba cache and with a warm one;
-- the scaling table up to 1,000 agents (``bench_scaling.py --quick``).
+- the scaling table up to 1,000 agents (``bench_scaling.py --quick``);
+- ``swarmrules extract`` of a 20-agent, 100-tick file, extended and paper grammar (wall
+  and CPU seconds, the load; ``bench_extract_time.py``, about 2 minutes).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ SPEED_SCRIPTS = (
     "bench_real_tracking.py",
     "bench_paper.py",
     "bench_scaling.py --quick",
+    "bench_extract_time.py",
 )
 
 THROUGHPUT = """
