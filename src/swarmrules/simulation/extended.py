@@ -293,7 +293,7 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
     speed, tick, radius, width, height, _, _, _, tolerance = params
     n = initial.shape[0]
     m = pk.lane_width(n)
-    scratch = (
+    sensing = (
         np.zeros(m),  # xs
         np.zeros(m),  # ys
         heading0[:, 0].copy(),  # hx
@@ -301,13 +301,8 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
         np.zeros((3, m)),  # seen
         np.zeros((2, m)),  # sep
         np.zeros((3, m)),  # near
-        np.zeros(m),  # cos_h
-        np.zeros(m),  # sin_h
-        np.zeros((2, m)),  # dest
-        np.zeros(m),  # keys
-        np.arange(n),  # order
-        np.zeros((3, m)),  # lanes
-        np.full((2, n), -1, dtype=np.int64),  # hints
+    )
+    state = (
         np.zeros((n, N_EXT_ACTIONS), dtype=np.int64),  # counts
         np.zeros((n, 7)),  # ext
         # each agent's last displacement (inertia's state): a full step along its
@@ -316,6 +311,8 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
         heading0[:, 1] * (speed * tick),  # ly
         np.zeros(_MAX_DEPTH, dtype=np.int64),  # stack
     )
+    # the moves' scratch between them: cos_h, sin_h, dest, keys, order, lanes, hints
+    scratch = sensing + pk.move_scratch(n, m) + state
     out[0] = initial
     clean = pk.max_overlap(initial, radius, period) < tolerance and pk.inside(
         initial, radius, width, height, period

@@ -1212,16 +1212,7 @@ def simulate_one(leaves, initial, headings, params, out, period=None, grid=None)
     m = lane_width(n)
     counts = np.zeros(N_ACTIONS, dtype=np.int64)
     tree_counts(leaves, counts)
-    scratch = (
-        np.zeros(m),  # cos_h
-        np.zeros(m),  # sin_h
-        np.zeros((2, m)),  # dest
-        np.zeros(m),  # keys
-        np.arange(n),  # order
-        np.zeros((3, m)),  # lanes
-        np.full((2, n), -1, dtype=np.int64),  # hints
-        np.zeros((WORK_ROWS, m)),  # work
-    )
+    scratch = move_scratch(n, m) + (np.zeros((WORK_ROWS, m)),)  # + work
     d_sense2 = d_sense * d_sense
     perc2 = perception * perception
     params = (speed, tick, radius, width, height, d_sense2, perc2, passes, tolerance, period)
@@ -1236,6 +1227,21 @@ def simulate_one(leaves, initial, headings, params, out, period=None, grid=None)
         )
         filled = _run(counts, headings, params, clean, scratch, out)
     out[filled:] = out[filled - 1]
+
+
+@_allocating
+def move_scratch(n, m):
+    """A swarm's scratch for its moves (also the extended simulator's): cos_h, sin_h
+    (M,), dest (2, M), keys (M,), order (N,) 0..N-1, lanes (3, M), hints (2, N) -1."""
+    return (
+        np.zeros(m),
+        np.zeros(m),
+        np.zeros((2, m)),
+        np.zeros(m),
+        np.arange(n),
+        np.zeros((3, m)),
+        np.full((2, n), -1, dtype=np.int64),
+    )
 
 
 @_jit
