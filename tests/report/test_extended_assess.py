@@ -16,7 +16,7 @@ from swarmrules.report.extended import (
     signature,
 )
 from swarmrules.search import prepare_observation
-from swarmrules.search.extended import extract_extended
+from swarmrules.search.extended import complexity, extract_extended
 from swarmrules.search.gp import GPConfig
 from swarmrules.simulation import draw_headings, random_initial_positions
 from swarmrules.simulation.extended import simulate_nodes, unit_headings
@@ -60,9 +60,8 @@ def test_a_planted_tree_gets_a_verdict_and_fidelity(noisy):
     assert conf.chosen.text == result.tree.text
     assert verdict_kind(conf.verdict) in ("unique", "ambiguous", "no good fit")
     assert len(conf.alternatives) == 5 and all(len(a.scores) == 6 for a in conf.alternatives)
-    assert [a.complexity for a in conf.alternatives[:1]] == [
-        sum(1 + len(n.params) for n in result.tree.nodes())
-    ]
+    # the search's parsimony measure: nodes plus the bits naming each parameter's value
+    assert [a.complexity for a in conf.alternatives[:1]] == [complexity(result.tree)]
     # 13 channels over 13 windows of 3 ticks (frames 1..40), 4 frames each
     assert judged.observed_metrics.shape == (13 * 4, 13)
     assert judged.metric_frames[:5].tolist() == [1, 2, 3, 4, 4]
