@@ -174,10 +174,20 @@ def check_fit(agents: int, radius: float, arena: tuple, unit: str) -> None:
         )
 
 
+_OVERLAP_BLOCK = 256  # agents whose pairs are tested at once (a few tens of MB)
+
+
 def _overlaps(first: np.ndarray, radius: float) -> int:
-    i, j = np.triu_indices(first.shape[0], 1)
-    d = np.linalg.norm(first[i] - first[j], axis=1)
-    return int((d < 2 * radius * 0.99).sum())
+    """Pairs i < j of the first frame closer than 0.99 of a diameter. A block of agents
+    against every agent at a time, each pair with the same arithmetic as all pairs at
+    once (first[i] - first[j], then its norm), so the same count: all pairs at once
+    took 3 GB and 12 s at 10,000 agents, above the memory budget (issue 13)."""
+    n, limit, count = first.shape[0], 2 * radius * 0.99, 0
+    for a in range(0, n, _OVERLAP_BLOCK):
+        rows = np.arange(a, min(a + _OVERLAP_BLOCK, n))
+        d = np.linalg.norm(first[rows, None] - first[None, :], axis=2)
+        count += int(((d < limit) & (np.arange(n) > rows[:, None])).sum())
+    return count
 
 
 def _checks(ticked: Trajectory, world: World) -> list[str]:
