@@ -68,6 +68,18 @@ def test_mutation_changes_exactly_one_leaf_to_another_action():
     assert set(children[children != 4]) == set(range(9)) - {4}
 
 
+def test_mutate_one_equals_mutate_at_rate_one_draw_for_draw():
+    from swarmrules.search.ga import mutate_one
+
+    a, b = np.random.default_rng(7), np.random.default_rng(7)
+    child = np.array([0, 4, 8])
+    for _ in range(2000):  # the same children and the same streams after every call
+        expected = mutate(a, child[None], 1.0)[0]
+        mutate_one(b, child)
+        assert np.array_equal(child, expected)
+    assert a.random() == b.random()
+
+
 def test_elitism_keeps_the_best_unchanged():
     cfg = SearchConfig(population=20, generations=5, elitism=3)
     ga = GeneticAlgorithm(cfg, 3)

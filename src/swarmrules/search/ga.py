@@ -54,6 +54,16 @@ def mutate(rng: np.random.Generator, children: np.ndarray, rate: float) -> np.nd
     return out
 
 
+def mutate_one(rng: np.random.Generator, child: np.ndarray) -> None:
+    """``mutate(rng, child[None], 1.0)`` in place, drawing the same numbers from ``rng``
+    (scalar draws give the values of size-1 draws), at a third of the cost: the novelty
+    loop calls it thousands of times a search, where numpy's per-call overhead dominated."""
+    rng.random()  # the rate draw: always below 1.0, kept so the stream stays the same
+    pos = rng.integers(len(child))
+    new = rng.integers(N_ACTIONS - 1)
+    child[pos] = new + (new >= child[pos])
+
+
 class GeneticAlgorithm:
     """Elitism, tournament selection, one-point crossover, one-leaf mutation."""
 
@@ -125,7 +135,7 @@ class GeneticAlgorithm:
             for _ in range(tries):
                 if tuple(sorted(child.tolist())) not in self.seen:
                     break
-                child[:] = mutate(self.rng, child[None], 1.0)[0]
+                mutate_one(self.rng, child)
             self.seen.add(tuple(sorted(child.tolist())))
         return children
 
