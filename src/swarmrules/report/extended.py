@@ -68,17 +68,17 @@ def free_run(tree: Node, obs: Trajectory, result: ExtendedResult, seq) -> np.nda
     from a random start."""
     ev = fresh_evaluator(obs, result, seq, None)
     start = (ev.initial[:1, 0], ev.heading0[:1, 0], ev.window_headings[:1, 0])
-    pos = simulate_nodes([tree], *start, result.sim)[0]
+    last0 = None if ev.last0 is None else ev.last0[:1, 0]
+    pos = simulate_nodes([tree], *start, result.sim, last0)[0]
     if len(pos) < obs.frames:
         pos = np.concatenate([obs.positions[:1], pos])
     return pos
 
 
-def _metric_frames(ev: ExtEvaluator, protocol: str) -> np.ndarray:
+def _metric_frames(ev: ExtEvaluator) -> np.ndarray:
     """The observation's frame of each row of a windowed metric series."""
-    windows, ticks = ev.initial.shape[1], ev.window_headings.shape[2]
-    first = 0 if protocol == "paper" else 1
-    return np.concatenate([first + s * ticks + np.arange(ticks + 1) for s in range(windows)])
+    ticks = ev.window_headings.shape[2]
+    return np.concatenate([s + np.arange(ticks + 1) for s in ev.starts])
 
 
 def assess_extended(
@@ -117,7 +117,7 @@ def assess_extended(
         progress=progress,
     )
     positions = free_run(result.tree, obs, result, seqs[0])
-    frames = _metric_frames(first, result.search.protocol)
+    frames = _metric_frames(first)
     return Assessment(
         conf,
         obs,

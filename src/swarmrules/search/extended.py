@@ -54,6 +54,8 @@ NOISE_SETS = 4  # fresh seed sets that measure the best tree's seed noise
 NOISE_WIDTH = 2.0  # "within seed noise": at most this many standard errors worse
 SMALL = 4  # the polish also starts from the best tree of each size (nodes + parameters) to this
 RESCORED = 10  # best trees re-scored on fresh seed sets before the answer is chosen
+# the leaves that read an agent's heading or last step (all the others read positions)
+HEADING_READERS = ("alignment", "keep_heading", "limit_turn", "inertia", "misaligned")
 WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
 
 
@@ -61,20 +63,27 @@ class ExtEvaluator(Evaluator):
     """The paper's evaluator (energy score, first-batch normaliser, cache) for extended
     trees: each tree is simulated in its canonical form, the cache keyed by its text.
 
-    A run is S windows of W ticks (multiple shooting, docs/model.md): initial (I, S, N, 2)
-    and heading0 (I, S, N, 2) the windows' starts (I = 1, or one per replicate), headings
-    (k, S, W, N); a run's metrics are its windows' series end to end, (S (W + 1), C)."""
+    A run is S windows of W ticks (multiple shooting, docs/model.md): initial (I, S, N, 2),
+    heading0 (I, S, N, 2) and last0 (I, S, N, 2) (the last step, inertia's state; None: a
+    full step along heading0) the windows' starts (I = 1, or one per replicate),
+    headings (k, S, W, N); a run's metrics are its windows' series end to end,
+    (S (W + 1), C); ``starts`` the windows' first frames in the observation."""
 
-    def __init__(self, observed, initial, heading0, headings, config, channels, **kw):
+    def __init__(self, observed, initial, heading0, headings, config, channels, last0=None, **kw):
         super().__init__(observed, initial, headings[:, 0], config, **kw)
         self.heading0 = heading0
+        self.last0 = last0
         self.window_headings = headings
         self.channels = channels
         self.trees: dict[str, Node] = {}
+        self.starts = list(range(initial.shape[1]))
+        # replicates that differ only in drawn headings (and the last steps along them)
+        # move alike under a tree that reads neither
+        self.moved_starts = len(initial) > 1 and not (initial == initial[:1]).all()
 
     def replicates(self, tree: Node) -> int:
-        stochastic = tree.stochastic or len(self.initial) > 1
-        return len(self.window_headings) if stochastic else 1
+        drawn = len(self.initial) > 1 and (self.moved_starts or reads_headings(tree))
+        return len(self.window_headings) if tree.stochastic or drawn else 1
 
     def simulate_metrics(self, trees: Sequence[Node]) -> list[np.ndarray]:
         counts = [self.replicates(t) for t in trees]
@@ -87,6 +96,7 @@ class ExtEvaluator(Evaluator):
             r = reps[s : s + chunk]
             w = which[s : s + chunk]
             starts = r % len(self.initial)
+            last0 = None if self.last0 is None else self.last0[starts]
             pos = simulate_rows(  # each tree of the chunk encoded once for its windows
                 trees[w[0] : w[-1] + 1],
                 np.repeat(w - w[0], windows),
@@ -94,6 +104,7 @@ class ExtEvaluator(Evaluator):
                 self.heading0[starts].reshape(-1, *self.heading0.shape[2:]),
                 self.window_headings[r].reshape(-1, *self.window_headings.shape[2:]),
                 self.config,
+                None if last0 is None else last0.reshape(-1, *last0.shape[2:]),
             )
             m = measure(
                 pos, self.channels, sensing_distance=self.metric_sensing, period=self.config.period
@@ -111,6 +122,11 @@ class ExtEvaluator(Evaluator):
     def ranking(self, top: int | None = None) -> list[tuple[Node, float]]:
         items = sorted(self.cache.items(), key=lambda kv: (kv[1], kv[0]))
         return [(self.trees[k], f) for k, f in items[:top]]
+
+
+def reads_headings(tree: Node) -> bool:
+    """Whether ``tree``'s motion depends on the agents' start headings or last steps."""
+    return any(n.name in HEADING_READERS for n in tree.nodes())
 
 
 @dataclass
@@ -188,18 +204,25 @@ def small_seeds(actions: Sequence[str]) -> list[Node]:
 
 
 def extended_start(obs: Trajectory, frame: int, rng: np.random.Generator, runs: int, sim):
-    """The observed state at ``frame`` >= 1: positions, and each agent's heading the
-    direction of its last step (long enough to set one) up to it, computed as the
-    simulator sets it (an agent's heading is the direction of its last move,
-    docs/model.md); where it never moved enough, the tracker's heading there when there
-    is one, else a uniform draw per replicate. Returns (initial (I, N, 2), heading0
-    (I, N, 2)), I = 1 when nothing was drawn."""
+    """The observed state at ``frame``: positions; each agent's heading the direction of
+    its last step (long enough to set one) up to it, computed as the simulator sets it
+    (an agent's heading is the direction of its last move, docs/model.md), where it never
+    moved enough the tracker's heading there when there is one, else a uniform draw per
+    replicate; and its last step (inertia's state), the observed displacement frame - 1
+    -> frame. At frame 0 nothing has been stepped: the headings are the tracker's or
+    drawn, and the last step a full step along them, as the simulator starts a swarm.
+    Returns (initial (I, N, 2), heading0 (I, N, 2), last0 (I, N, 2)), I = 1 when nothing
+    was drawn."""
     pos = obs.positions
-    heading, known = step_headings(pos[frame - 1], pos[frame], sim.speed * sim.tick, sim.period)
+    step = sim.speed * sim.tick
+    heading, known = np.zeros((obs.agents, 2)), np.zeros(obs.agents, dtype=bool)
+    last = np.zeros((obs.agents, 2))
+    if frame > 0:
+        heading, known, last = step_headings(pos[frame - 1], pos[frame], step, sim.period, True)
     for f in range(frame - 1, 0, -1):  # an agent that stood still keeps its last move's
         if known.all():
             break
-        earlier, moved = step_headings(pos[f - 1], pos[f], sim.speed * sim.tick, sim.period)
+        earlier, moved = step_headings(pos[f - 1], pos[f], step, sim.period)
         fill = moved & ~known
         heading[fill] = earlier[fill]
         known |= fill
@@ -209,28 +232,32 @@ def extended_start(obs: Trajectory, frame: int, rng: np.random.Generator, runs: 
         heading[use] = unit_headings(measured[use])
         known = known | use
     first = np.ascontiguousarray(pos[frame], dtype=np.float64)[None]
-    if known.all():
-        return first, heading[None]
-    rows = np.repeat(heading[None], runs, 0)
-    for row, r in zip(rows, rng.spawn(runs), strict=True):
-        row[~known] = unit_headings(r.random(int((~known).sum())) * 2 * math.pi)
-    return np.repeat(first, runs, 0), rows
+    rows = np.repeat(heading[None], 1 if known.all() else runs, 0)
+    if not known.all():
+        for row, r in zip(rows, rng.spawn(runs), strict=True):
+            row[~known] = unit_headings(r.random(int((~known).sum())) * 2 * math.pi)
+    lasts = rows * (float(sim.speed) * float(sim.tick)) if frame == 0 else last[None]
+    lasts = np.repeat(lasts, len(rows) // len(lasts), 0)
+    return np.repeat(first, len(rows), 0), rows, lasts
 
 
 def _windows(frames: int, window: int | None) -> tuple[list[int], int]:
-    """Start frames and length (ticks) of the windows over frames 1 .. frames - 1."""
+    """Start frames and length (ticks) of the windows: one from frame 0 (so the first
+    tick is scored too), then windows end to end over frames 1 .. frames - 1; None or a
+    window as long as that: one run from frame 1."""
     ticks = frames - 2
     if window is None or window >= ticks:
         return [1], ticks
-    return list(range(1, frames - window, window)), window
+    return [0] + list(range(1, frames - window, window)), window
 
 
 def _observation_start(obs, search, sim, rng, runs, window):
-    """(observed series (S, W + 1, N, 2), initial (I, S, N, 2), heading0 (I, S, N, 2))."""
+    """(start frames (S,), observed series (S, W + 1, N, 2), initial (I, S, N, 2),
+    heading0 (I, S, N, 2), last0 (I, S, N, 2) or None: a full step along heading0)."""
     if search.protocol == "paper":
         initial = np.stack([random_initial_positions(r, sim.agents, sim) for r in rng.spawn(runs)])
         heading0 = unit_headings([r.random(sim.agents) * 2 * math.pi for r in rng.spawn(runs)])
-        return obs.positions[None], initial[:, None], heading0[:, None]
+        return [0], obs.positions[None], initial[:, None], heading0[:, None], None
     if obs.frames < 3:
         raise InputError(
             "the extended grammar needs at least 3 frames (headings from the first step)"
@@ -238,8 +265,9 @@ def _observation_start(obs, search, sim, rng, runs, window):
     starts, ticks = _windows(obs.frames, window)
     parts = [extended_start(obs, f, rng, runs, sim) for f in starts]
     drawn = max(len(p[0]) for p in parts)
-    initial = np.stack([np.repeat(p[0], drawn // len(p[0]), 0) for p in parts], axis=1)
-    heading0 = np.stack([np.repeat(p[1], drawn // len(p[1]), 0) for p in parts], axis=1)
+    initial, heading0, last0 = (
+        np.stack([np.repeat(p[k], drawn // len(p[k]), 0) for p in parts], axis=1) for k in range(3)
+    )
     if search.start_noise > 0:
         noise = search.start_noise
         base = np.repeat(initial[:1], runs, 0)
@@ -247,13 +275,14 @@ def _observation_start(obs, search, sim, rng, runs, window):
             [b + r.normal(0, noise, b.shape) for b, r in zip(base, rng.spawn(runs), strict=True)]
         )
         heading0 = np.repeat(heading0, runs // len(heading0), 0)
+        last0 = np.repeat(last0, runs // len(last0), 0)
     observed = np.stack([obs.positions[f : f + ticks + 1] for f in starts])
-    return observed, initial, heading0
+    return starts, observed, initial, heading0, last0
 
 
 def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEvaluator:
     _, init_rng, head_rngs = rngs
-    observed_pos, initial, heading0 = _observation_start(
+    starts, observed_pos, initial, heading0, last0 = _observation_start(
         obs, search, sim, init_rng, len(head_rngs), window
     )
     windows, ticks = observed_pos.shape[0], observed_pos.shape[1] - 1
@@ -267,9 +296,12 @@ def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEva
         observed_pos, channels, sensing_distance=sim.sensing_distance, period=sim.period
     ).reshape(-1, len(channels))
     max_runs = check_extraction(obs.frames, obs.agents, search.replicates, 300)
-    return ExtEvaluator(
-        observed, initial, heading0, headings, sim, channels, score=search.score, max_runs=max_runs
-    )
+    ev = ExtEvaluator(
+        observed, initial, heading0, headings, sim, channels, score=search.score,
+        max_runs=max_runs, last0=last0,
+    )  # fmt: skip
+    ev.starts = starts
+    return ev
 
 
 def complexity(tree: Node) -> int:

@@ -286,10 +286,11 @@ def _uses(nodes, size, code):
 
 
 @_allocating
-def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, period=None):
+def simulate_ext_one(nodes, size, initial, heading0, last0, headings, params, out, period=None):
     """One swarm of the extended grammar: out (ticks + 1, N, 2), frame 0 ``initial``;
-    heading0 (N, 2) the agents' initial headings as unit vectors; headings (ticks, N) the
-    random action's angles; params as ``kernels.simulate_one``."""
+    heading0 (N, 2) the agents' initial headings as unit vectors; last0 (N, 2) their last
+    displacement before frame 0 (inertia's state); headings (ticks, N) the random
+    action's angles; params as ``kernels.simulate_one``."""
     speed, tick, radius, width, height, _, _, _, tolerance = params
     n = initial.shape[0]
     m = pk.lane_width(n)
@@ -305,10 +306,9 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
     state = (
         np.zeros((n, N_EXT_ACTIONS), dtype=np.int64),  # counts
         np.zeros((n, 7)),  # ext
-        # each agent's last displacement (inertia's state): a full step along its
-        # heading at the start
-        heading0[:, 0] * (speed * tick),  # lx
-        heading0[:, 1] * (speed * tick),  # ly
+        # each agent's last displacement (inertia's state)
+        last0[:, 0].copy(),  # lx
+        last0[:, 1].copy(),  # ly
         np.zeros(_MAX_DEPTH, dtype=np.int64),  # stack
     )
     # the moves' scratch between them: cos_h, sin_h, dest, keys, order, lanes, hints
@@ -419,18 +419,21 @@ def _run(nodes, size, headings, params, clean, scratch, out, period=None):
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def simulate_ext_batch(nodes, sizes, initial, heading0, headings, params, out):
+def simulate_ext_batch(nodes, sizes, initial, heading0, last0, headings, params, out):
     for b in numba.prange(nodes.shape[0]):
-        simulate_ext_one(nodes[b], sizes[b], initial[b], heading0[b], headings[b], params, out[b])
+        simulate_ext_one(
+            nodes[b], sizes[b], initial[b], heading0[b], last0[b], headings[b], params, out[b]
+        )
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def simulate_ext_batch_periodic(nodes, sizes, initial, heading0, headings, params, out):
+def simulate_ext_batch_periodic(nodes, sizes, initial, heading0, last0, headings, params, out):
     for b in numba.prange(nodes.shape[0]):
         period = (params[3], params[4])
         simulate_ext_one(
-            nodes[b], sizes[b], initial[b], heading0[b], headings[b], params, out[b], period
-        )
+            nodes[b], sizes[b], initial[b], heading0[b], last0[b], headings[b], params, out[b],
+            period,
+        )  # fmt: skip
 
 
 def unit_headings(angles: np.ndarray) -> np.ndarray:
@@ -439,10 +442,11 @@ def unit_headings(angles: np.ndarray) -> np.ndarray:
     return np.stack([np.cos(angles), np.sin(angles)], axis=-1)
 
 
-def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None):
+def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None, steps=False):
     """The headings (N, 2) the simulator sets after a tick from ``prev`` to ``cur``
     (N, 2), with the same arithmetic, and which agents moved far enough to set one
-    (``step`` is speed x tick); the others' rows are 0."""
+    (``step`` is speed x tick); the others' rows are 0. ``steps``: also the
+    displacements (N, 2), the simulator's last step (inertia's state)."""
     d = cur - prev
     if period is not None:
         size = np.asarray(period, dtype=float)
@@ -452,7 +456,7 @@ def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None):
     moved = length > _MOVED * step
     out = np.zeros_like(d)
     out[moved] = d[moved] / length[moved, None]
-    return out, moved
+    return (out, moved, d) if steps else (out, moved)
 
 
 def encode_node_batch(trees: list[Node], step: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
@@ -472,18 +476,20 @@ def simulate_nodes(
     heading0: np.ndarray,
     headings: np.ndarray,
     config: SimConfig,
+    last0: np.ndarray | None = None,
 ) -> np.ndarray:
     """Simulate a batch of extended-grammar trees as given (the search simulates their
     canonical forms, which move alike up to the rounding of cancelled pairs).
 
     initial (batch, N, 2); heading0 (batch, N, 2) initial headings as unit vectors (see
-    ``unit_headings``); headings (batch, ticks, N) the random action's angles. Returns
-    positions (batch, ticks + 1, N, 2). A tree object repeated in the batch is encoded
-    once."""
+    ``unit_headings``); headings (batch, ticks, N) the random action's angles; last0
+    (batch, N, 2) each agent's displacement in the tick before frame 0, inertia's state
+    (None: a full step along heading0, docs/model.md). Returns positions
+    (batch, ticks + 1, N, 2). A tree object repeated in the batch is encoded once."""
     first: dict[int, int] = {}
     index = np.array([first.setdefault(id(t), len(first)) for t in trees], dtype=np.int64)
     unique = list({id(t): t for t in trees}.values())
-    return simulate_rows(unique, index, initial, heading0, headings, config)
+    return simulate_rows(unique, index, initial, heading0, headings, config, last0)
 
 
 def simulate_rows(
@@ -493,16 +499,23 @@ def simulate_rows(
     heading0: np.ndarray,
     headings: np.ndarray,
     config: SimConfig,
+    last0: np.ndarray | None = None,
 ) -> np.ndarray:
     """``simulate_nodes`` of the batch ``[trees[k] for k in index]``, each tree encoded
     once (the search's windows and replicates repeat a tree many times)."""
     initial = np.ascontiguousarray(wrap_positions(np.asarray(initial, float), config))
     heading0 = np.ascontiguousarray(heading0, dtype=np.float64)
+    # the same product as the kernel's: a full step (speed x tick) along the heading
+    full = heading0 * (float(config.speed) * float(config.tick))
+    last0 = np.ascontiguousarray(full if last0 is None else last0, dtype=np.float64)
     headings = np.ascontiguousarray(_wrap_headings(np.asarray(headings, float)))
     index = np.asarray(index, dtype=np.int64)
     batch, agents = initial.shape[0], initial.shape[1]
-    if len(index) != batch or heading0.shape != (batch, agents, 2) or headings.shape[0] != batch:
-        raise InputError("need one tree, start, initial headings and heading stream per row")
+    shapes = heading0.shape == last0.shape == (batch, agents, 2)
+    if len(index) != batch or not shapes or headings.shape[0] != batch:
+        raise InputError(
+            "need one tree, start, initial heading, last step and heading stream per row"
+        )
     if batch and (index.min() < 0 or index.max() >= len(trees)):
         raise InputError("tree index out of range")
     if any(t.depth >= _MAX_DEPTH for t in trees):
@@ -512,5 +525,6 @@ def simulate_rows(
         return out
     nodes, sizes = encode_node_batch(trees, config.speed * config.tick)
     run = simulate_ext_batch if config.period is None else simulate_ext_batch_periodic
-    run(nodes[index], sizes[index], initial, heading0, headings, _kernel_params(config), out)
+    params = _kernel_params(config)
+    run(nodes[index], sizes[index], initial, heading0, last0, headings, params, out)
     return out
