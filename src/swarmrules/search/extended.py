@@ -43,6 +43,7 @@ __all__ = [
     "ExtendedResult",
     "extract_extended",
     "extended_start",
+    "start_headings",
     "paper_seeds",
     "small_seeds",
     "parsimonious",
@@ -203,22 +204,23 @@ def small_seeds(actions: Sequence[str]) -> list[Node]:
     return [sequence(a) for a in leaves] + [sequence(a, b) for a, b in pairs]
 
 
-def extended_start(obs: Trajectory, frame: int, rng: np.random.Generator, runs: int, sim):
+def extended_start(obs: Trajectory, frame: int, drawn: np.ndarray, sim):
     """The observed state at ``frame``: positions; each agent's heading the direction of
     its last step (long enough to set one) up to it, computed as the simulator sets it
     (an agent's heading is the direction of its last move, docs/model.md), where it never
-    moved enough the tracker's heading there when there is one, else a uniform draw per
-    replicate; and its last step (inertia's state), the observed displacement frame - 1
-    -> frame. At frame 0 nothing has been stepped: the headings are the tracker's or
-    drawn, and the last step a full step along them, as the simulator starts a swarm.
-    Returns (initial (I, N, 2), heading0 (I, N, 2), last0 (I, N, 2)), I = 1 when nothing
-    was drawn."""
+    moved enough its heading at frame 0 (``start_headings``: the tracker's, else drawn
+    per replicate), which it still holds; and its last step (inertia's state), the
+    observed displacement frame - 1 -> frame, at frame 0 a full step along the heading
+    as the simulator starts a swarm. drawn (I, N, 2): each replicate's frame-0 headings.
+    Returns (initial (I', N, 2), heading0 (I', N, 2), last0 (I', N, 2)), I' = 1 when no
+    heading is drawn, else I."""
     pos = obs.positions
     step = sim.speed * sim.tick
-    heading, known = np.zeros((obs.agents, 2)), np.zeros(obs.agents, dtype=bool)
-    last = np.zeros((obs.agents, 2))
-    if frame > 0:
-        heading, known, last = step_headings(pos[frame - 1], pos[frame], step, sim.period, True)
+    if frame == 0:
+        known = _tracked(obs, 0)
+        rows = drawn[:1] if known.all() else drawn
+        return np.repeat(pos[:1], len(rows), 0), rows, rows * (float(sim.speed) * float(sim.tick))
+    heading, known, last = step_headings(pos[frame - 1], pos[frame], step, sim.period, True)
     for f in range(frame - 1, 0, -1):  # an agent that stood still keeps its last move's
         if known.all():
             break
@@ -226,19 +228,34 @@ def extended_start(obs: Trajectory, frame: int, rng: np.random.Generator, runs: 
         fill = moved & ~known
         heading[fill] = earlier[fill]
         known |= fill
-    if obs.headings is not None:
+    if obs.headings is not None:  # the tracker's where it never moved, as at frame 0
         measured = obs.headings[frame]
         use = ~known & np.isfinite(measured)
         heading[use] = unit_headings(measured[use])
         known = known | use
+    rows = np.repeat(heading[None], 1 if known.all() else len(drawn), 0)
+    rows[:, ~known] = drawn[: len(rows), ~known]
     first = np.ascontiguousarray(pos[frame], dtype=np.float64)[None]
-    rows = np.repeat(heading[None], 1 if known.all() else runs, 0)
-    if not known.all():
-        for row, r in zip(rows, rng.spawn(runs), strict=True):
-            row[~known] = unit_headings(r.random(int((~known).sum())) * 2 * math.pi)
-    lasts = rows * (float(sim.speed) * float(sim.tick)) if frame == 0 else last[None]
-    lasts = np.repeat(lasts, len(rows) // len(lasts), 0)
-    return np.repeat(first, len(rows), 0), rows, lasts
+    return np.repeat(first, len(rows), 0), rows, np.repeat(last[None], len(rows), 0)
+
+
+def _tracked(obs: Trajectory, frame: int) -> np.ndarray:
+    """Which agents the tracker gives a heading at ``frame``."""
+    if obs.headings is None:
+        return np.zeros(obs.agents, dtype=bool)
+    return np.isfinite(obs.headings[frame])
+
+
+def start_headings(obs: Trajectory, rng: np.random.Generator, runs: int) -> np.ndarray:
+    """Each replicate's headings at frame 0 (runs, N, 2): the tracker's where it has one,
+    else a uniform draw; one draw per agent and replicate, which every window shares, so
+    an agent that has not moved yet holds the same heading in each (as in the
+    simulator)."""
+    rows = unit_headings(np.stack([r.random(obs.agents) * 2 * math.pi for r in rng.spawn(runs)]))
+    known = _tracked(obs, 0)
+    if known.any():
+        rows[:, known] = unit_headings(obs.headings[0][known])
+    return rows
 
 
 def _windows(frames: int, window: int | None) -> tuple[list[int], int]:
@@ -263,7 +280,8 @@ def _observation_start(obs, search, sim, rng, runs, window):
             "the extended grammar needs at least 3 frames (headings from the first step)"
         )
     starts, ticks = _windows(obs.frames, window)
-    parts = [extended_start(obs, f, rng, runs, sim) for f in starts]
+    first = start_headings(obs, rng, runs)
+    parts = [extended_start(obs, f, first, sim) for f in starts]
     drawn = max(len(p[0]) for p in parts)
     initial, heading0, last0 = (
         np.stack([np.repeat(p[k], drawn // len(p[k]), 0) for p in parts], axis=1) for k in range(3)
