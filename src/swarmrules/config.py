@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from swarmrules.errors import InputError
 
-__all__ = ["BOUNDARIES", "SimConfig", "SearchConfig", "config_dict"]
+__all__ = ["BOUNDARIES", "WALLS", "SimConfig", "SearchConfig", "config_dict"]
 
 
 def _check(name: str, value: float, lo: float, hi: float, *, open_lo: bool = False) -> None:
@@ -19,6 +19,8 @@ def _check(name: str, value: float, lo: float, hi: float, *, open_lo: bool = Fal
 
 
 BOUNDARIES = ("walls", "periodic")
+# what a wall does to an agent that reaches it (docs/model.md, "Reflecting walls")
+WALLS = ("slide", "reflect")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -40,6 +42,10 @@ class SimConfig:
     # "walls": solid walls, positions kept in [r, W - r]; "periodic": a torus, positions
     # wrap onto [0, W) x [0, H) and neighbours are minimum images (docs/model.md)
     boundary: str = "walls"
+    # with walls: "slide" (the paper's: a step is clamped at the wall, so the agent
+    # slides along it) or "reflect" (the step folds back off the wall at full length and
+    # the heading's normal component flips; the extended simulator only)
+    walls: str = "slide"
 
     def __post_init__(self) -> None:
         w, h = self.arena
@@ -54,6 +60,8 @@ class SimConfig:
         _check("relax_passes", self.relax_passes, 0, 10_000)
         if self.boundary not in BOUNDARIES:
             raise InputError(f"boundary must be 'walls' or 'periodic', got {self.boundary!r}")
+        if self.walls not in WALLS:
+            raise InputError(f"walls must be 'slide' or 'reflect', got {self.walls!r}")
         if self.boundary == "periodic":
             self._check_torus(min(w, h))
         if not self.perception_range > 0:

@@ -10,7 +10,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from swarmrules.cli.args import positive_float, positive_int
-from swarmrules.config import SimConfig, default_replicates
+from swarmrules.config import WALLS, SimConfig, default_replicates
 from swarmrules.errors import InputError
 from swarmrules.metrics.kernels import MAX_AGENTS
 from swarmrules.observation import Trajectory, atomic_write, read_trajectory
@@ -92,12 +92,18 @@ def add_world_options(p: argparse.ArgumentParser) -> None:
         "--sensing", type=positive_float, help="sensing range, body edge to body edge (length)"
     )
     g.add_argument("--boundary", choices=("walls", "periodic"), help="arena boundary")
+    g.add_argument(
+        "--walls",
+        choices=WALLS,
+        help="what a wall does: slide (the paper's: the step is cut at the wall) or reflect"
+        " (the step folds back off it at full length; extended grammar)",
+    )
 
 
 def given_world(args: argparse.Namespace, traj: Trajectory) -> dict:
     """The world values fixed by the file, then by flags (flags win)."""
     given = given_by_file(traj)
-    for name in ("tick", "speed", "radius", "sensing", "boundary"):
+    for name in ("tick", "speed", "radius", "sensing", "boundary", "walls"):
         value = getattr(args, name, None)
         if value is not None:
             given[name] = (value, f"--{name}")

@@ -103,6 +103,18 @@ def _unit(x, y):
 
 
 @_jit
+def _fold(v, lo, hi):
+    """A coordinate v of a step's end folded back off the wall it crossed (reflecting
+    walls: the step keeps its length), and -1.0 when it was folded, else 1.0. A step
+    longer than the free width is clamped after one fold."""
+    if v < lo:
+        return min(2.0 * lo - v, hi), -1.0
+    if v > hi:
+        return max(2.0 * hi - v, lo), -1.0
+    return v, 1.0
+
+
+@_jit
 def _wall_distance(x, y, width, height):
     return min(min(x, width - x), min(y, height - y))
 
@@ -286,10 +298,13 @@ def _uses(nodes, size, code):
 
 
 @_allocating
-def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, period=None):
+def simulate_ext_one(
+    nodes, size, initial, heading0, headings, params, out, period=None, reflect=False
+):
     """One swarm of the extended grammar: out (ticks + 1, N, 2), frame 0 ``initial``;
     heading0 (N, 2) the agents' initial headings as unit vectors; headings (ticks, N) the
-    random action's angles; params as ``kernels.simulate_one``."""
+    random action's angles; params as ``kernels.simulate_one``; ``reflect``: the walls
+    reflect (``SimConfig.walls``) instead of clamping."""
     speed, tick, radius, width, height, _, _, _, tolerance = params
     n = initial.shape[0]
     m = pk.lane_width(n)
@@ -304,7 +319,7 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
     )
     state = (
         np.zeros((n, N_EXT_ACTIONS), dtype=np.int64),  # counts
-        np.zeros((n, 7)),  # ext
+        np.zeros((n, 10)),  # ext (7-9: a reflected step, see _run)
         # each agent's last displacement (inertia's state): a full step along its
         # heading at the start
         heading0[:, 0] * (speed * tick),  # lx
@@ -317,15 +332,17 @@ def simulate_ext_one(nodes, size, initial, heading0, headings, params, out, peri
     clean = pk.max_overlap(initial, radius, period) < tolerance and pk.inside(
         initial, radius, width, height, period
     )
-    filled = _run(nodes, size, headings, params, clean, scratch, out, period)
+    filled = _run(nodes, size, headings, params, clean, scratch, out, period, reflect)
     out[filled:] = out[filled - 1]
 
 
 @_jit
-def _run(nodes, size, headings, params, clean, scratch, out, period=None):
+def _run(nodes, size, headings, params, clean, scratch, out, period=None, reflect=False):
     """The ticks of ``simulate_ext_one`` (no allocation, so no reference counts); returns
     how many frames of ``out`` it filled: fewer than all when it reached a fixed point,
-    which every later frame repeats."""
+    which every later frame repeats. With ``reflect`` a step that crosses a wall folds
+    back off it and the agent's next heading (and inertia's last step) is its step with
+    the normal component flipped (ext[i, 7:9]; ext[i, 9] = 1 when it was folded)."""
     speed, tick, radius, width, height, d_sense, perception, passes, tolerance = params
     xs, ys, hx, hy, seen, sep, near, cos_h, sin_h, dest, keys, order, lanes, hints = scratch[:14]
     counts, ext, lx, ly, stack = scratch[14:]
@@ -390,7 +407,13 @@ def _run(nodes, size, headings, params, clean, scratch, out, period=None):
                 dx = keep * lx[i] + (1.0 - keep) * dx
                 dy = keep * ly[i] + (1.0 - keep) * dy
             keys[i] = _image(xs[i] - gx, period, 0) * dx + _image(ys[i] - gy, period, 1) * dy
-            if period is None:
+            if period is None and reflect:
+                dest[0, i], fx = _fold(xs[i] + dx, lo, hi_x)
+                dest[1, i], fy = _fold(ys[i] + dy, lo, hi_y)
+                ext[i, 7] = fx * dx
+                ext[i, 8] = fy * dy
+                ext[i, 9] = 1.0 if min(fx, fy) < 0.0 else 0.0
+            elif period is None:
                 dest[0, i] = min(max(xs[i] + dx, lo), hi_x)
                 dest[1, i] = min(max(ys[i] + dy, lo), hi_y)
             else:
@@ -408,6 +431,10 @@ def _run(nodes, size, headings, params, clean, scratch, out, period=None):
             dy = _image(cur[i, 1] - prev[i, 1], period, 1)
             step = math.sqrt(dx * dx + dy * dy)
             same &= (cur[i, 0] == prev[i, 0]) & (cur[i, 1] == prev[i, 1])
+            if reflect and ext[i, 9] > 0.0 and step > _MOVED * speed * tick:
+                dx = ext[i, 7]  # it bounced: it leaves along its step, normal flipped
+                dy = ext[i, 8]
+                step = math.sqrt(dx * dx + dy * dy)
             lx[i] = dx
             ly[i] = dy
             if step > _MOVED * speed * tick:
@@ -419,9 +446,12 @@ def _run(nodes, size, headings, params, clean, scratch, out, period=None):
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def simulate_ext_batch(nodes, sizes, initial, heading0, headings, params, out):
+def simulate_ext_batch(nodes, sizes, initial, heading0, headings, params, out, reflect=False):
     for b in numba.prange(nodes.shape[0]):
-        simulate_ext_one(nodes[b], sizes[b], initial[b], heading0[b], headings[b], params, out[b])
+        simulate_ext_one(
+            nodes[b], sizes[b], initial[b], heading0[b], headings[b], params, out[b], None,
+            reflect,
+        )  # fmt: skip
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
@@ -511,6 +541,12 @@ def simulate_rows(
     if batch == 0:
         return out
     nodes, sizes = encode_node_batch(trees, config.speed * config.tick)
-    run = simulate_ext_batch if config.period is None else simulate_ext_batch_periodic
-    run(nodes[index], sizes[index], initial, heading0, headings, _kernel_params(config), out)
+    params = _kernel_params(config)
+    if config.period is not None:
+        simulate_ext_batch_periodic(nodes[index], sizes[index], initial, heading0, headings,
+                                    params, out)  # fmt: skip
+    else:
+        reflect = config.walls == "reflect"
+        simulate_ext_batch(nodes[index], sizes[index], initial, heading0, headings, params,
+                           out, reflect)  # fmt: skip
     return out

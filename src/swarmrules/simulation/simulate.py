@@ -163,6 +163,8 @@ def simulate(
     ``headings.shape[1]``; ``config.ticks`` and ``config.agents`` are not consulted.
     On a periodic arena (``config.boundary``) the start is first wrapped onto the torus.
     """
+    if config.walls != "slide":  # the paper's kernels keep the paper's walls
+        raise InputError("the paper grammar's walls slide: reflecting walls need the extended one")
     leaves = _check_leaves(leaves, 2)
     batch = leaves.shape[0]
     initial = _check_float("initial", initial, (batch, None, 2), f"(batch={batch}, N, 2)")

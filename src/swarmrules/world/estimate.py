@@ -18,6 +18,8 @@ __all__ = [
     "speed_per_tick",
     "closest_approach_radius",
     "wall_sides",
+    "side_contacts",
+    "wall_kind",
     "wrap_jumps",
     "period_from_jumps",
     "unwrap",
@@ -244,3 +246,51 @@ def wall_sides(x: np.ndarray, radius: float, zero: float) -> tuple[tuple[float, 
             words.append(f"{side} side a radius beyond the data (lower bound)")
         out.append(wall)
     return (out[0], out[1]), ", ".join(words)
+
+
+_AT_LINE = 1e-6  # of a full step: a clamped coordinate repeats the wall line exactly
+_FOLD = 0.01  # of a full step: a folded step's plane estimates agree within this
+_SHORT = 0.98  # a step shorter than this share of a full step was cut (wall or agent)
+
+
+def side_contacts(x: np.ndarray, other: np.ndarray, extreme: float, sign: float, step: float):
+    """How agents met one side: (positions on the side's line beyond the extreme one,
+    the cut steps near it that one reflecting plane explains, that plane or NaN).
+
+    x, other: (frames, agents) coordinates across and along the side; extreme: the
+    outermost x on the side; sign: +1 for the high side, -1 for the low one; step: the
+    full step per frame. A clamped (sliding) agent lands on the line of its centres
+    exactly, again and again. A reflected one ends its tick folded back off the plane
+    c: with x1 -> x2 across and dy along, its unfolded step has full length,
+    (2c - x2 - x1)^2 + dy^2 = step^2, so each cut step near the side gives
+    c = (x1 + x2 + sign * sqrt(step^2 - dy^2)) / 2, and the bounces agree on one c.
+    """
+    ok = np.isfinite(x)
+    at = int((np.abs(x[ok] - extreme) <= _AT_LINE * step).sum()) - 1
+    x1, x2 = x[:-1], x[1:]
+    dy = np.diff(other, axis=0)
+    length = np.hypot(x2 - x1, dy)
+    near = (sign * (extreme - x1) <= step) & (sign * (extreme - x2) <= step)
+    cut = near & (length < _SHORT * step) & (np.abs(dy) <= step)
+    cut &= np.isfinite(length) & (np.abs(x2 - extreme) > _AT_LINE * step)  # not clamped
+    plane = (x1[cut] + x2[cut] + sign * np.sqrt(step * step - dy[cut] ** 2)) / 2
+    plane = plane[sign * (plane - extreme) >= -_FOLD * step]  # beyond the data, not inside
+    if plane.size == 0:
+        return max(at, 0), 0, math.nan
+    c = float(np.median(plane))
+    folds = plane[np.abs(plane - c) <= _FOLD * step]
+    return max(at, 0), int(folds.size), float(np.mean(folds)) if folds.size else math.nan
+
+
+def wall_kind(slid: int, folded: int) -> tuple[str, str, str]:
+    """(slide or reflect, confidence, how) from the contacts of all sides
+    (``side_contacts``): reflect when at least 3 cut steps fold off one plane per side
+    and they outnumber the clamped positions twice; otherwise slide (the paper's),
+    unsure when no agent was seen at a wall."""
+    words = f"{folded} steps folded back off a wall at full length, {slid} clamped on one"
+    if folded >= 3 and folded >= 2 * slid:
+        conf = "high" if folded >= 10 and slid == 0 else "medium"
+        return "reflect", conf, words
+    if slid >= 2:
+        return "slide", "high" if slid >= 10 and folded <= slid // 4 else "medium", words
+    return "slide", "none", words + ": no agent seen at a wall (default: slide)"

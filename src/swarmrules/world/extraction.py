@@ -8,6 +8,7 @@ import time
 from dataclasses import dataclass
 
 from swarmrules.config import SearchConfig
+from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory
 from swarmrules.search import ExtractionResult, extract
 from swarmrules.world.infer import infer_world
@@ -66,6 +67,21 @@ def _fitted(result: ExtractionResult, obs: Trajectory, world: World, ranged: Ran
     return result, world
 
 
+def _sliding(world: World, sim):
+    """The paper grammar's simulator has the paper's sliding walls only: reflecting walls
+    given by hand are refused, inferred ones are reported and slid along."""
+    if world.walls.confidence == "exact":
+        raise InputError(
+            "reflecting walls are simulated by the extended grammar only: drop --walls"
+            " reflect or --grammar paper"
+        )
+    note = (
+        f"the walls look reflecting ({world.walls.how}) but the paper grammar's walls"
+        " slide; the extended grammar (the default) simulates reflecting walls"
+    )
+    return dataclasses.replace(sim, walls="slide"), note
+
+
 def extract_in_world(
     traj: Trajectory,
     search: SearchConfig,
@@ -81,6 +97,9 @@ def extract_in_world(
     start = time.perf_counter()
     world, ticked, warnings = infer_world(traj, given)
     obs, sim = to_model(world, ticked)
+    if sim.walls == "reflect":
+        sim, note = _sliding(world, sim)
+        warnings = [*warnings, note]
     infer_seconds = time.perf_counter() - start
     if check is not None:
         check(obs, sim)

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from swarmrules.config import WALLS
 from swarmrules.errors import InputError
 from swarmrules.observation import Trajectory, clean, resample
 from swarmrules.world import estimate
@@ -157,6 +158,47 @@ def _arena(raw: np.ndarray, given: dict, radius: float, period, traj: Trajectory
     return Value(size, unit, how, conf), (float(walls[0][0][0]), float(walls[1][0][0]))
 
 
+def _walls(ticked: Trajectory, given: dict, world: World, period) -> tuple[Value, Value, tuple]:
+    """(walls Value, arena Value, origin): slide or reflect as given, else from how the
+    agents met the walls (``estimate.side_contacts``). Reflecting walls are placed one
+    radius beyond the plane the bounces fold off, where it was seen (the data stop
+    short of it, the way a ball's bounces rarely touch the wall's line exactly)."""
+    g = _given(given, "walls")
+    if g is not None and g[0] not in WALLS:
+        raise InputError(f"walls must be 'slide' or 'reflect', got {g[0]!r}")
+    if period is not None:
+        how = "no walls (periodic boundary)" if g is None else g[1]
+        return Value("slide" if g is None else g[0], "", how, "exact"), world.arena, world.origin
+    pos = ticked.positions
+    step = float(world.speed.value) * float(world.tick.value)
+    r = float(world.radius.value)
+    lo = np.asarray(world.origin, dtype=float)
+    hi = lo + np.asarray(world.arena.value, dtype=float)
+    walls = [[lo[0], hi[0]], [lo[1], hi[1]]]
+    slid = folded = 0
+    planes = {}
+    for a in (0, 1):
+        x, other = pos[..., a], pos[..., 1 - a]
+        for k, sign in ((0, -1.0), (1, 1.0)):
+            extreme = float(np.nanmin(x)) if sign < 0 else float(np.nanmax(x))
+            at, n, plane = estimate.side_contacts(x, other, extreme, sign, step)
+            slid, folded = slid + at, folded + n
+            if n >= 3:
+                planes[(a, k)] = plane + sign * r
+    kind, conf, how = estimate.wall_kind(slid, folded)
+    value = Value(kind, "", how, conf) if g is None else Value(g[0], "", g[1], "exact")
+    if value.value != "reflect" or _given(given, "arena") is not None or not planes:
+        return value, world.arena, world.origin
+    for (a, k), wall in planes.items():
+        walls[a][k] = wall
+    size = (float(walls[0][1] - walls[0][0]), float(walls[1][1] - walls[1][0]))
+    arena = Value(
+        size, world.arena.unit, f"{world.arena.how}; {len(planes)} sides at the plane the"
+        " bounces fold off, a radius beyond", world.arena.confidence,
+    )  # fmt: skip
+    return value, arena, (float(walls[0][0]), float(walls[1][0]))
+
+
 def _sensing(given: dict, radius: float, unit: str) -> Value:
     g = _given(given, "sensing")
     if g is not None:
@@ -223,7 +265,7 @@ def infer_world(traj: Trajectory, given: dict | None = None) -> tuple[World, Tra
     """(world, the cleaned observation on its decision ticks, warnings).
 
     traj: as read, in the file's units (``meta["length_unit"]``); given: name ->
-    (value, how) for any of tick, speed, radius, sensing, arena, boundary (tick and
+    (value, how) for any of tick, speed, radius, sensing, arena, boundary, walls (tick and
     speed in the trajectory's time unit, lengths in its length unit).
     """
     given = dict(given or {})
@@ -255,5 +297,7 @@ def infer_world(traj: Trajectory, given: dict | None = None) -> tuple[World, Tra
         tick_frames=k,
         phase=phase,
     )
+    walls, arena, origin = _walls(ticked, given, world, period)
+    world = dataclasses.replace(world, walls=walls, arena=arena, origin=origin)
     warnings += _checks(ticked, world)
     return world, ticked, warnings

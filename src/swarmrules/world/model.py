@@ -41,6 +41,7 @@ def model_config(world: World, agents: int = 20, ticks: int = 100) -> SimConfig:
     extra = {}
     if sim_boundary():
         extra["boundary"] = world.boundary.value
+        extra["walls"] = world.walls.value
     w, h = world.arena.value
     return dataclasses.replace(
         base,

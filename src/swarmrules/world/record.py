@@ -71,7 +71,8 @@ class World:
     """The observed world, in the observation's own units (``length_unit``, ``time_unit``).
 
     Every field but ``origin`` and the tick's frame bookkeeping is a ``Value``. origin:
-    the arena's south-west corner in the observation's coordinates. tick_frames/phase:
+    the arena's south-west corner in the observation's coordinates; walls: slide or
+    reflect (a Value; unused on a torus). tick_frames/phase:
     the decision tick is every tick_frames frames starting at frame ``phase``.
     """
 
@@ -85,6 +86,8 @@ class World:
     arena: Value
     boundary: Value
     y_axis: Value
+    # with walls, what a wall does (``SimConfig.walls``): slide (the paper's) or reflect
+    walls: Value = Value("slide", "", "default (the paper's)", "none")
     origin: tuple[float, float] = (0.0, 0.0)
     tick_frames: float = 1.0
     phase: int = 0
@@ -98,6 +101,7 @@ class World:
         "sensing",
         "arena",
         "boundary",
+        "walls",
         "y_axis",
     )
 
