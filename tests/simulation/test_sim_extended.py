@@ -8,7 +8,12 @@ import pytest
 
 from swarmrules.config import SimConfig
 from swarmrules.simulation import draw_headings, random_initial_positions, simulate
-from swarmrules.simulation.extended import simulate_nodes, unit_headings
+from swarmrules.simulation.extended import (
+    reflecting_box,
+    simulate_nodes,
+    step_headings,
+    unit_headings,
+)
 from swarmrules.trees import encode_batch, random_trees
 from swarmrules.trees.extended import from_paper, parse_node
 
@@ -161,3 +166,55 @@ def test_inertia_keeps_a_share_of_the_last_step():
     assert out[0, 2, 0] == pytest.approx(init[0] + first + 0.5 * first + [0.5 * s, 0.5 * s])
     assert out[1, 1, 0] == pytest.approx([2.5, 2.0]) and out[1, 2, 0] == pytest.approx([2.75, 2.0])
     assert np.array_equal(out[2, 2, 0], init[0])
+
+
+REFLECT = SimConfig(walls="reflect")
+
+
+def test_a_reflecting_wall_folds_the_step_and_flips_the_normal_heading():
+    # heading (0.8, 0.6) at 1 m per tick from x = 7, 0.75 from the centres' line x = 7.75:
+    # the step to 7.8 folds back to 7.7 (length kept), the heading becomes (-0.8, 0.6),
+    # and keep_heading carries it on; with sliding walls it stops at 7.75 and slides
+    init = [[7.0, 4.0]]
+    h0 = [math.atan2(0.6, 0.8)]
+    out = run(["keep_heading"], init, h0, 3, config=REFLECT)[0, :, 0]
+    assert out[1] == pytest.approx([7.7, 4.6])
+    assert out[2] == pytest.approx([6.9, 5.2]) and out[3] == pytest.approx([6.1, 5.8])
+    slid = run(["keep_heading"], init, h0, 2)[0, :, 0]
+    assert slid[1] == pytest.approx([7.75, 4.6]) and slid[2, 0] == 7.75
+    # into a corner: both components flip, the agent leaves the way it came
+    corner = run(["keep_heading"], [[7.5, 7.5]], [math.pi / 4], 2, config=REFLECT)[0, :, 0]
+    s = math.sqrt(0.5)
+    assert corner[1] == pytest.approx([8.0 - s, 8.0 - s])  # 2 x 7.75 - (7.5 + s)
+    assert corner[2] == pytest.approx([8.0 - 2 * s, 8.0 - 2 * s])
+
+
+def test_reflecting_walls_change_nothing_away_from_the_walls_and_inertia_keeps_the_bounce():
+    texts = [
+        "sequence(alignment[4], noise[60])",
+        "fallback(neighbour_within[2], separation_within[2])",
+    ]
+    init = [[3.0, 3.0], [4.0, 4.2], [5.0, 3.5]]
+    h0 = [0.3, 1.0, 2.0]
+    assert np.array_equal(run(texts, init, h0, 2), run(texts, init, h0, 2, config=REFLECT))
+    # inertia's last step is the folded step's flipped one: it coasts away from the wall
+    out = run(["inertia[0.5]"], [[7.4, 4.0]], [0.0], 2, config=REFLECT)[0, :, 0]
+    assert out[1] == pytest.approx([7.6, 4.0])  # half a step to 7.9, folded back at 7.75
+    assert out[2] == pytest.approx([7.35, 4.0])  # half of the last step, -0.5
+
+
+def test_step_headings_unfold_a_bounce_as_the_simulator_sets_it():
+    box = reflecting_box(REFLECT)
+    assert box == (0.25, 7.75, 7.75) and reflecting_box(CFG) is None
+    prev, cur = np.array([[7.0, 4.0]]), np.array([[7.7, 4.6]])
+    chord, _ = step_headings(prev, cur, 1.0)
+    assert chord[0] == pytest.approx(np.array([0.7, 0.6]) / math.hypot(0.7, 0.6))
+    assert step_headings(prev, cur, 1.0, None, box)[0][0] == pytest.approx([-0.8, 0.6])
+    # one agent bouncing about for 40 ticks: each frame's heading, unfolded when it
+    # bounced, is the direction of the next step wherever that step is not folded
+    out = run(["keep_heading"], [[4.0, 3.0]], [0.7], 40, config=REFLECT)[0, :, 0]
+    steps = np.diff(out, axis=0)
+    for t in range(1, 40):
+        heading, _ = step_headings(out[t - 1 : t], out[t : t + 1], 1.0, None, box)
+        if np.hypot(*steps[t]) > 1 - 1e-9:
+            assert heading[0] == pytest.approx(steps[t], abs=1e-9)

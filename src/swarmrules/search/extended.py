@@ -24,7 +24,12 @@ from swarmrules.search.extract import _streams, candidate_config, prepare_observ
 from swarmrules.search.gp import GeneticProgram, GPConfig, leaf_options, local_search
 from swarmrules.search.memory import check_extraction
 from swarmrules.simulation import draw_headings, random_initial_positions
-from swarmrules.simulation.extended import simulate_rows, step_headings, unit_headings
+from swarmrules.simulation.extended import (
+    reflecting_box,
+    simulate_rows,
+    step_headings,
+    unit_headings,
+)
 from swarmrules.trees import ACTIONS
 from swarmrules.trees.extended import (
     _CHOICES,
@@ -195,11 +200,12 @@ def extended_start(obs: Trajectory, frame: int, rng: np.random.Generator, runs: 
     is one, else a uniform draw per replicate. Returns (initial (I, N, 2), heading0
     (I, N, 2)), I = 1 when nothing was drawn."""
     pos = obs.positions
-    heading, known = step_headings(pos[frame - 1], pos[frame], sim.speed * sim.tick, sim.period)
+    step, box = sim.speed * sim.tick, reflecting_box(sim)
+    heading, known = step_headings(pos[frame - 1], pos[frame], step, sim.period, box)
     for f in range(frame - 1, 0, -1):  # an agent that stood still keeps its last move's
         if known.all():
             break
-        earlier, moved = step_headings(pos[f - 1], pos[f], sim.speed * sim.tick, sim.period)
+        earlier, moved = step_headings(pos[f - 1], pos[f], step, sim.period, box)
         fill = moved & ~known
         heading[fill] = earlier[fill]
         known |= fill

@@ -30,6 +30,7 @@ __all__ = [
     "simulate_rows",
     "simulate_ext_batch",
     "step_headings",
+    "reflecting_box",
     "unit_headings",
     "N_EXT_ACTIONS",
 ]
@@ -469,10 +470,12 @@ def unit_headings(angles: np.ndarray) -> np.ndarray:
     return np.stack([np.cos(angles), np.sin(angles)], axis=-1)
 
 
-def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None):
+def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None, box=None):
     """The headings (N, 2) the simulator sets after a tick from ``prev`` to ``cur``
     (N, 2), with the same arithmetic, and which agents moved far enough to set one
-    (``step`` is speed x tick); the others' rows are 0."""
+    (``step`` is speed x tick); the others' rows are 0. ``box``: reflecting walls'
+    centre lines (``reflecting_box``): a step that folded back off one leaves along
+    its unfolded step with the normal component flipped, as the simulator sets it."""
     d = cur - prev
     if period is not None:
         size = np.asarray(period, dtype=float)
@@ -482,7 +485,39 @@ def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None):
     moved = length > _MOVED * step
     out = np.zeros_like(d)
     out[moved] = d[moved] / length[moved, None]
+    if box is not None:
+        _bounced(prev, cur, step, box, moved, out)
     return out, moved
+
+
+_UNFOLDED = 1e-6  # of a step: an unfolded step this close to a full one was folded
+
+
+def reflecting_box(config: SimConfig):
+    """(lo, hi_x, hi_y), the lines the centres reflect off, or None unless the walls
+    reflect (``SimConfig.walls``)."""
+    if config.period is not None or config.walls != "reflect":
+        return None
+    r = config.radius
+    return (r, config.arena[0] - r, config.arena[1] - r)
+
+
+def _bounced(prev, cur, step, box, moved, out) -> None:
+    """Set ``out`` of the agents whose cut step unfolds, off the nearer line of each
+    axis (x, y, or both in a corner), into a full step: the flipped unfolded step."""
+    lo, hi_x, hi_y = box
+    line = np.stack(
+        [np.where(cur[:, a] < (lo + hi) / 2, lo, hi) for a, hi in ((0, hi_x), (1, hi_y))], 1
+    )
+    todo = moved & (np.hypot(*(cur - prev).T) < (1 - _UNFOLDED) * step)
+    for flip in ((True, False), (False, True), (True, True)):
+        f = np.array(flip)
+        # unfolded: 2 line - cur on the folded axes; flipped: cur + prev - 2 line
+        heading = np.where(f, cur + prev - 2 * line, cur - prev)
+        full = np.abs(np.hypot(*heading.T) - step) <= _UNFOLDED * step
+        hit = todo & full
+        out[hit] = heading[hit] / step
+        todo &= ~hit
 
 
 def encode_node_batch(trees: list[Node], step: float = 1.0) -> tuple[np.ndarray, np.ndarray]:

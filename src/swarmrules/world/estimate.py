@@ -249,13 +249,17 @@ def wall_sides(x: np.ndarray, radius: float, zero: float) -> tuple[tuple[float, 
 
 
 _AT_LINE = 1e-6  # of a full step: a clamped coordinate repeats the wall line exactly
-_FOLD = 0.01  # of a full step: a folded step's plane estimates agree within this
+# of a full step: a folded step's plane estimates agree within this (simulators' data
+# agree to round-off; by chance, cut steps agree this well only rarely)
+_FOLD = 1e-4
 _SHORT = 0.98  # a step shorter than this share of a full step was cut (wall or agent)
+_STUCK = 0.05  # ... and one shorter than this share is ignored
 
 
 def side_contacts(x: np.ndarray, other: np.ndarray, extreme: float, sign: float, step: float):
     """How agents met one side: (positions on the side's line beyond the extreme one,
-    the cut steps near it that one reflecting plane explains, that plane or NaN).
+    the cut steps near it that one reflecting plane explains, all the cut steps near it,
+    that plane or NaN).
 
     x, other: (frames, agents) coordinates across and along the side; extreme: the
     outermost x on the side; sign: +1 for the high side, -1 for the low one; step: the
@@ -271,24 +275,34 @@ def side_contacts(x: np.ndarray, other: np.ndarray, extreme: float, sign: float,
     dy = np.diff(other, axis=0)
     length = np.hypot(x2 - x1, dy)
     near = (sign * (extreme - x1) <= step) & (sign * (extreme - x2) <= step)
-    cut = near & (length < _SHORT * step) & (np.abs(dy) <= step)
-    cut &= np.isfinite(length) & (np.abs(x2 - extreme) > _AT_LINE * step)  # not clamped
+    # a step cut to (nearly) nothing is a jammed agent's, repeated tick after tick
+    cut = near & (length < _SHORT * step) & (length > _STUCK * step) & (np.abs(dy) <= step)
+    off = (np.abs(x1 - extreme) > _AT_LINE * step) & (np.abs(x2 - extreme) > _AT_LINE * step)
+    cut &= np.isfinite(length) & off  # neither end clamped on the line
     plane = (x1[cut] + x2[cut] + sign * np.sqrt(step * step - dy[cut] ** 2)) / 2
-    plane = plane[sign * (plane - extreme) >= -_FOLD * step]  # beyond the data, not inside
+    cuts = int(plane.size)
+    plane = np.sort(plane[sign * (plane - extreme) >= -_FOLD * step])  # beyond the data
     if plane.size == 0:
-        return max(at, 0), 0, math.nan
-    c = float(np.median(plane))
-    folds = plane[np.abs(plane - c) <= _FOLD * step]
-    return max(at, 0), int(folds.size), float(np.mean(folds)) if folds.size else math.nan
+        return max(at, 0), 0, cuts, math.nan
+    # the largest group of estimates within the tolerance: steps cut by other agents
+    # give estimates anywhere, the bounces all the same one
+    ends = np.searchsorted(plane, plane + _FOLD * step, side="right")
+    first = int(np.argmax(ends - np.arange(plane.size)))
+    folds = plane[first : ends[first]]
+    return max(at, 0), int(folds.size), cuts, float(np.mean(folds))
 
 
-def wall_kind(slid: int, folded: int) -> tuple[str, str, str]:
+def wall_kind(slid: int, folded: int, cuts: int) -> tuple[str, str, str]:
     """(slide or reflect, confidence, how) from the contacts of all sides
-    (``side_contacts``): reflect when at least 3 cut steps fold off one plane per side
-    and they outnumber the clamped positions twice; otherwise slide (the paper's),
-    unsure when no agent was seen at a wall."""
-    words = f"{folded} steps folded back off a wall at full length, {slid} clamped on one"
-    if folded >= 3 and folded >= 2 * slid:
+    (``side_contacts``): reflect when at least 5 cut steps fold off one plane per side
+    and they outnumber the clamped positions twice (steps cut by other agents, or by
+    a speed that varies, agree by chance only a few at a time); otherwise slide (the
+    paper's), unsure when no agent was seen at a wall."""
+    words = (
+        f"{folded} of {cuts} cut steps near a wall folded back off it at full length,"
+        f" {slid} positions clamped on one"
+    )
+    if folded >= 5 and folded >= 2 * slid:
         conf = "high" if folded >= 10 and slid == 0 else "medium"
         return "reflect", conf, words
     if slid >= 2:

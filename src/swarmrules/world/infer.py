@@ -175,17 +175,17 @@ def _walls(ticked: Trajectory, given: dict, world: World, period) -> tuple[Value
     lo = np.asarray(world.origin, dtype=float)
     hi = lo + np.asarray(world.arena.value, dtype=float)
     walls = [[lo[0], hi[0]], [lo[1], hi[1]]]
-    slid = folded = 0
+    slid = folded = cuts = 0
     planes = {}
     for a in (0, 1):
         x, other = pos[..., a], pos[..., 1 - a]
         for k, sign in ((0, -1.0), (1, 1.0)):
             extreme = float(np.nanmin(x)) if sign < 0 else float(np.nanmax(x))
-            at, n, plane = estimate.side_contacts(x, other, extreme, sign, step)
-            slid, folded = slid + at, folded + n
+            at, n, cut, plane = estimate.side_contacts(x, other, extreme, sign, step)
+            slid, folded, cuts = slid + at, folded + n, cuts + cut
             if n >= 3:
                 planes[(a, k)] = plane + sign * r
-    kind, conf, how = estimate.wall_kind(slid, folded)
+    kind, conf, how = estimate.wall_kind(slid, folded, cuts)
     value = Value(kind, "", how, conf) if g is None else Value(g[0], "", g[1], "exact")
     if value.value != "reflect" or _given(given, "arena") is not None or not planes:
         return value, world.arena, world.origin
