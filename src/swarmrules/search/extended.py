@@ -24,7 +24,12 @@ from swarmrules.search.extract import _streams, candidate_config, prepare_observ
 from swarmrules.search.gp import GeneticProgram, GPConfig, leaf_options, local_search
 from swarmrules.search.memory import check_extraction
 from swarmrules.simulation import draw_headings, random_initial_positions
-from swarmrules.simulation.extended import simulate_rows, step_headings, unit_headings
+from swarmrules.simulation.extended import (
+    reflecting_box,
+    simulate_rows,
+    step_headings,
+    unit_headings,
+)
 from swarmrules.trees import ACTIONS
 from swarmrules.trees.extended import (
     _CHOICES,
@@ -215,16 +220,18 @@ def extended_start(obs: Trajectory, frame: int, drawn: np.ndarray, sim):
     Returns (initial (I', N, 2), heading0 (I', N, 2), last0 (I', N, 2)), I' = 1 when no
     heading is drawn, else I."""
     pos = obs.positions
-    step = sim.speed * sim.tick
+    step, box = sim.speed * sim.tick, reflecting_box(sim)
     if frame == 0:
         known = _tracked(obs, 0)
         rows = drawn[:1] if known.all() else drawn
         return np.repeat(pos[:1], len(rows), 0), rows, rows * (float(sim.speed) * float(sim.tick))
-    heading, known, last = step_headings(pos[frame - 1], pos[frame], step, sim.period, True)
+    heading, known, last = step_headings(
+        pos[frame - 1], pos[frame], step, sim.period, box, steps=True
+    )
     for f in range(frame - 1, 0, -1):  # an agent that stood still keeps its last move's
         if known.all():
             break
-        earlier, moved = step_headings(pos[f - 1], pos[f], step, sim.period)
+        earlier, moved = step_headings(pos[f - 1], pos[f], step, sim.period, box)
         fill = moved & ~known
         heading[fill] = earlier[fill]
         known |= fill

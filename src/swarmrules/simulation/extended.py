@@ -30,6 +30,7 @@ __all__ = [
     "simulate_rows",
     "simulate_ext_batch",
     "step_headings",
+    "reflecting_box",
     "unit_headings",
     "N_EXT_ACTIONS",
 ]
@@ -100,6 +101,18 @@ def _unit(x, y):
     if norm < pk.COINCIDENT:
         return 0.0, 0.0
     return x / norm, y / norm
+
+
+@_jit
+def _fold(v, lo, hi):
+    """A coordinate v of a step's end folded back off the wall it crossed (reflecting
+    walls: the step keeps its length), and -1.0 when it was folded, else 1.0. A step
+    longer than the free width is clamped after one fold."""
+    if v < lo:
+        return min(2.0 * lo - v, hi), -1.0
+    if v > hi:
+        return max(2.0 * hi - v, lo), -1.0
+    return v, 1.0
 
 
 @_jit
@@ -286,11 +299,14 @@ def _uses(nodes, size, code):
 
 
 @_allocating
-def simulate_ext_one(nodes, size, initial, heading0, last0, headings, params, out, period=None):
+def simulate_ext_one(
+    nodes, size, initial, heading0, last0, headings, params, out, period=None, reflect=False
+):
     """One swarm of the extended grammar: out (ticks + 1, N, 2), frame 0 ``initial``;
     heading0 (N, 2) the agents' initial headings as unit vectors; last0 (N, 2) their last
     displacement before frame 0 (inertia's state); headings (ticks, N) the random
-    action's angles; params as ``kernels.simulate_one``."""
+    action's angles; params as ``kernels.simulate_one``; ``reflect``: the walls reflect
+    (``SimConfig.walls``) instead of clamping."""
     speed, tick, radius, width, height, _, _, _, tolerance = params
     n = initial.shape[0]
     m = pk.lane_width(n)
@@ -305,7 +321,7 @@ def simulate_ext_one(nodes, size, initial, heading0, last0, headings, params, ou
     )
     state = (
         np.zeros((n, N_EXT_ACTIONS), dtype=np.int64),  # counts
-        np.zeros((n, 7)),  # ext
+        np.zeros((n, 10)),  # ext (7-9: a reflected step, see _run)
         # each agent's last displacement (inertia's state)
         last0[:, 0].copy(),  # lx
         last0[:, 1].copy(),  # ly
@@ -317,15 +333,17 @@ def simulate_ext_one(nodes, size, initial, heading0, last0, headings, params, ou
     clean = pk.max_overlap(initial, radius, period) < tolerance and pk.inside(
         initial, radius, width, height, period
     )
-    filled = _run(nodes, size, headings, params, clean, scratch, out, period)
+    filled = _run(nodes, size, headings, params, clean, scratch, out, period, reflect)
     out[filled:] = out[filled - 1]
 
 
 @_jit
-def _run(nodes, size, headings, params, clean, scratch, out, period=None):
+def _run(nodes, size, headings, params, clean, scratch, out, period=None, reflect=False):
     """The ticks of ``simulate_ext_one`` (no allocation, so no reference counts); returns
     how many frames of ``out`` it filled: fewer than all when it reached a fixed point,
-    which every later frame repeats."""
+    which every later frame repeats. With ``reflect`` a step that crosses a wall folds
+    back off it and the agent's next heading (and inertia's last step) is its step with
+    the normal component flipped (ext[i, 7:9]; ext[i, 9] = 1 when it was folded)."""
     speed, tick, radius, width, height, d_sense, perception, passes, tolerance = params
     xs, ys, hx, hy, seen, sep, near, cos_h, sin_h, dest, keys, order, lanes, hints = scratch[:14]
     counts, ext, lx, ly, stack = scratch[14:]
@@ -390,7 +408,13 @@ def _run(nodes, size, headings, params, clean, scratch, out, period=None):
                 dx = keep * lx[i] + (1.0 - keep) * dx
                 dy = keep * ly[i] + (1.0 - keep) * dy
             keys[i] = _image(xs[i] - gx, period, 0) * dx + _image(ys[i] - gy, period, 1) * dy
-            if period is None:
+            if period is None and reflect:
+                dest[0, i], fx = _fold(xs[i] + dx, lo, hi_x)
+                dest[1, i], fy = _fold(ys[i] + dy, lo, hi_y)
+                ext[i, 7] = fx * dx
+                ext[i, 8] = fy * dy
+                ext[i, 9] = 1.0 if min(fx, fy) < 0.0 else 0.0
+            elif period is None:
                 dest[0, i] = min(max(xs[i] + dx, lo), hi_x)
                 dest[1, i] = min(max(ys[i] + dy, lo), hi_y)
             else:
@@ -408,6 +432,10 @@ def _run(nodes, size, headings, params, clean, scratch, out, period=None):
             dy = _image(cur[i, 1] - prev[i, 1], period, 1)
             step = math.sqrt(dx * dx + dy * dy)
             same &= (cur[i, 0] == prev[i, 0]) & (cur[i, 1] == prev[i, 1])
+            if reflect and ext[i, 9] > 0.0 and step > _MOVED * speed * tick:
+                dx = ext[i, 7]  # it bounced: it leaves along its step, normal flipped
+                dy = ext[i, 8]
+                step = math.sqrt(dx * dx + dy * dy)
             lx[i] = dx
             ly[i] = dy
             if step > _MOVED * speed * tick:
@@ -419,11 +447,14 @@ def _run(nodes, size, headings, params, clean, scratch, out, period=None):
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
-def simulate_ext_batch(nodes, sizes, initial, heading0, last0, headings, params, out):
+def simulate_ext_batch(
+    nodes, sizes, initial, heading0, last0, headings, params, out, reflect=False
+):
     for b in numba.prange(nodes.shape[0]):
         simulate_ext_one(
-            nodes[b], sizes[b], initial[b], heading0[b], last0[b], headings[b], params, out[b]
-        )
+            nodes[b], sizes[b], initial[b], heading0[b], last0[b], headings[b], params, out[b],
+            None, reflect,
+        )  # fmt: skip
 
 
 @numba.njit(cache=True, parallel=True, error_model="numpy")
@@ -442,11 +473,16 @@ def unit_headings(angles: np.ndarray) -> np.ndarray:
     return np.stack([np.cos(angles), np.sin(angles)], axis=-1)
 
 
-def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None, steps=False):
+def step_headings(
+    prev: np.ndarray, cur: np.ndarray, step: float, period=None, box=None, steps=False
+):
     """The headings (N, 2) the simulator sets after a tick from ``prev`` to ``cur``
     (N, 2), with the same arithmetic, and which agents moved far enough to set one
-    (``step`` is speed x tick); the others' rows are 0. ``steps``: also the
-    displacements (N, 2), the simulator's last step (inertia's state)."""
+    (``step`` is speed x tick); the others' rows are 0. ``box``: reflecting walls'
+    centre lines (``reflecting_box``): a step that folded back off one leaves along
+    its unfolded step with the normal component flipped, as the simulator sets it.
+    ``steps``: also the displacements (N, 2), the simulator's last step (inertia's
+    state; a bounced one flipped as its heading)."""
     d = cur - prev
     if period is not None:
         size = np.asarray(period, dtype=float)
@@ -456,7 +492,41 @@ def step_headings(prev: np.ndarray, cur: np.ndarray, step: float, period=None, s
     moved = length > _MOVED * step
     out = np.zeros_like(d)
     out[moved] = d[moved] / length[moved, None]
+    if box is not None:
+        _bounced(prev, cur, step, box, moved, out, d)
     return (out, moved, d) if steps else (out, moved)
+
+
+_UNFOLDED = 1e-6  # of a step: an unfolded step this close to a full one was folded
+
+
+def reflecting_box(config: SimConfig):
+    """(lo, hi_x, hi_y), the lines the centres reflect off, or None unless the walls
+    reflect (``SimConfig.walls``)."""
+    if config.period is not None or config.walls != "reflect":
+        return None
+    r = config.radius
+    return (r, config.arena[0] - r, config.arena[1] - r)
+
+
+def _bounced(prev, cur, step, box, moved, out, last) -> None:
+    """Set ``out`` of the agents whose cut step unfolds, off the nearer line of each
+    axis (x, y, or both in a corner), into a full step: the flipped unfolded step
+    (``last``, their displacement, to that step)."""
+    lo, hi_x, hi_y = box
+    line = np.stack(
+        [np.where(cur[:, a] < (lo + hi) / 2, lo, hi) for a, hi in ((0, hi_x), (1, hi_y))], 1
+    )
+    todo = moved & (np.hypot(*(cur - prev).T) < (1 - _UNFOLDED) * step)
+    for flip in ((True, False), (False, True), (True, True)):
+        f = np.array(flip)
+        # unfolded: 2 line - cur on the folded axes; flipped: cur + prev - 2 line
+        heading = np.where(f, cur + prev - 2 * line, cur - prev)
+        full = np.abs(np.hypot(*heading.T) - step) <= _UNFOLDED * step
+        hit = todo & full
+        out[hit] = heading[hit] / step
+        last[hit] = heading[hit]
+        todo &= ~hit
 
 
 def encode_node_batch(trees: list[Node], step: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
@@ -524,7 +594,12 @@ def simulate_rows(
     if batch == 0:
         return out
     nodes, sizes = encode_node_batch(trees, config.speed * config.tick)
-    run = simulate_ext_batch if config.period is None else simulate_ext_batch_periodic
     params = _kernel_params(config)
-    run(nodes[index], sizes[index], initial, heading0, last0, headings, params, out)
+    if config.period is not None:
+        simulate_ext_batch_periodic(nodes[index], sizes[index], initial, heading0, last0,
+                                    headings, params, out)  # fmt: skip
+    else:
+        reflect = config.walls == "reflect"
+        simulate_ext_batch(nodes[index], sizes[index], initial, heading0, last0, headings,
+                           params, out, reflect)  # fmt: skip
     return out

@@ -18,6 +18,8 @@ __all__ = [
     "speed_per_tick",
     "closest_approach_radius",
     "wall_sides",
+    "side_contacts",
+    "wall_kind",
     "wrap_jumps",
     "period_from_jumps",
     "unwrap",
@@ -244,3 +246,65 @@ def wall_sides(x: np.ndarray, radius: float, zero: float) -> tuple[tuple[float, 
             words.append(f"{side} side a radius beyond the data (lower bound)")
         out.append(wall)
     return (out[0], out[1]), ", ".join(words)
+
+
+_AT_LINE = 1e-6  # of a full step: a clamped coordinate repeats the wall line exactly
+# of a full step: a folded step's plane estimates agree within this (simulators' data
+# agree to round-off; by chance, cut steps agree this well only rarely)
+_FOLD = 1e-4
+_SHORT = 0.98  # a step shorter than this share of a full step was cut (wall or agent)
+_STUCK = 0.05  # ... and one shorter than this share is ignored
+
+
+def side_contacts(x: np.ndarray, other: np.ndarray, extreme: float, sign: float, step: float):
+    """How agents met one side: (positions on the side's line beyond the extreme one,
+    the cut steps near it that one reflecting plane explains, all the cut steps near it,
+    that plane or NaN).
+
+    x, other: (frames, agents) coordinates across and along the side; extreme: the
+    outermost x on the side; sign: +1 for the high side, -1 for the low one; step: the
+    full step per frame. A clamped (sliding) agent lands on the line of its centres
+    exactly, again and again. A reflected one ends its tick folded back off the plane
+    c: with x1 -> x2 across and dy along, its unfolded step has full length,
+    (2c - x2 - x1)^2 + dy^2 = step^2, so each cut step near the side gives
+    c = (x1 + x2 + sign * sqrt(step^2 - dy^2)) / 2, and the bounces agree on one c.
+    """
+    ok = np.isfinite(x)
+    at = int((np.abs(x[ok] - extreme) <= _AT_LINE * step).sum()) - 1
+    x1, x2 = x[:-1], x[1:]
+    dy = np.diff(other, axis=0)
+    length = np.hypot(x2 - x1, dy)
+    near = (sign * (extreme - x1) <= step) & (sign * (extreme - x2) <= step)
+    # a step cut to (nearly) nothing is a jammed agent's, repeated tick after tick
+    cut = near & (length < _SHORT * step) & (length > _STUCK * step) & (np.abs(dy) <= step)
+    off = (np.abs(x1 - extreme) > _AT_LINE * step) & (np.abs(x2 - extreme) > _AT_LINE * step)
+    cut &= np.isfinite(length) & off  # neither end clamped on the line
+    plane = (x1[cut] + x2[cut] + sign * np.sqrt(step * step - dy[cut] ** 2)) / 2
+    cuts = int(plane.size)
+    plane = np.sort(plane[sign * (plane - extreme) >= -_FOLD * step])  # beyond the data
+    if plane.size == 0:
+        return max(at, 0), 0, cuts, math.nan
+    # the largest group of estimates within the tolerance: steps cut by other agents
+    # give estimates anywhere, the bounces all the same one
+    ends = np.searchsorted(plane, plane + _FOLD * step, side="right")
+    first = int(np.argmax(ends - np.arange(plane.size)))
+    folds = plane[first : ends[first]]
+    return max(at, 0), int(folds.size), cuts, float(np.mean(folds))
+
+
+def wall_kind(slid: int, folded: int, cuts: int) -> tuple[str, str, str]:
+    """(slide or reflect, confidence, how) from the contacts of all sides
+    (``side_contacts``): reflect when at least 5 cut steps fold off one plane per side
+    and they outnumber the clamped positions twice (steps cut by other agents, or by
+    a speed that varies, agree by chance only a few at a time); otherwise slide (the
+    paper's), unsure when no agent was seen at a wall."""
+    words = (
+        f"{folded} of {cuts} cut steps near a wall folded back off it at full length,"
+        f" {slid} positions clamped on one"
+    )
+    if folded >= 5 and folded >= 2 * slid:
+        conf = "high" if folded >= 10 and slid == 0 else "medium"
+        return "reflect", conf, words
+    if slid >= 2:
+        return "slide", "high" if slid >= 10 and folded <= slid // 4 else "medium", words
+    return "slide", "none", words + ": no agent seen at a wall (default: slide)"
