@@ -2,11 +2,12 @@
 
 A planted tree is observed (``--agents`` at the paper's density, ``--ticks`` ticks),
 searched briefly (``--generations``; the verdict's cost does not depend on how well),
-then judged twice in the same process with the report's defaults: the seed sets
-pooled into batches (``PooledRuns``, the tree without `random` simulated once) and one
-seed set at a time, as before. Prints each one's wall and CPU seconds and runs, and
-whether the two judgements are equal bit for bit (every score, the fidelity's runs and
-the animation's positions).
+then judged three times in the same process with the report's defaults: sequential
+and pooled (the default: alternatives settled at the looks), pooled on every seed set
+(``PooledRuns``, the tree without `random` simulated once) and one seed set at a
+time, as before. Prints each one's wall and CPU seconds and runs, whether the last two
+are equal bit for bit (every score, the fidelity's runs and the animation's positions)
+and whether the sequential one equals them on the seed sets it scores.
 
     nice -n 10 .venv/bin/python benchmarks/bench_verdict_pool.py [--agents 1000]
         [--ticks 100] [--tree "A S R"] [--generations 3] [--seed 3]
@@ -29,7 +30,7 @@ from swarmrules.synthetic import observe
 from swarmrules.trees import parse_tree
 
 
-def timed(result, obs, pooled: bool):
+def timed(result, obs, pooled: bool, sequential: bool = False):
     """(assessment, wall s, CPU s, runs simulated) of the report's verdict."""
     runs = []
     original = Evaluator.__init__
@@ -44,7 +45,7 @@ def timed(result, obs, pooled: bool):
         mock.patch.object(confidence, "_poolable", poolable),
     ):
         wall, cpu = time.perf_counter(), time.process_time()
-        judged = assess(result, obs)
+        judged = assess(result, obs, sequential=sequential)
         wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
     return judged, wall, cpu, sum(e.runs for e in runs) + (0 if pooled else 1)
 
@@ -63,12 +64,10 @@ def main() -> None:
     result = extract(obs, SearchConfig(generations=args.generations, seed=args.seed), sim)
     print(f"{args.agents} agents x {args.ticks} ticks, {args.tree}: found {result.tree.text}")
     out = {}
-    for pooled in (True, False):
-        judged, wall, cpu, runs = timed(result, obs, pooled)
-        out[pooled] = judged
-        name = "pooled" if pooled else "alone "
-        print(f"{name}  wall {wall:6.1f} s  CPU {cpu:6.1f} s  runs {runs}")
-    a, b = out[True], out[False]
+    for name, pooled, sequential in (("sequential", True, True), ("pooled", True, False)):
+        out[name] = report(name, *timed(result, obs, pooled, sequential))
+    out["alone"] = report("alone", *timed(result, obs, False))
+    a, b, s = out["pooled"], out["alone"], out["sequential"]
     same = (
         all(
             np.array_equal(x.scores, y.scores)
@@ -79,6 +78,21 @@ def main() -> None:
         and a.confidence.to_dict() == b.confidence.to_dict()
     )
     print(f"verdict {a.confidence.verdict!r}; pooled == alone bit for bit: {same}")
+    prefix = all(
+        np.array_equal(x.scores, y.scores[: len(x.scores)])
+        and (len(x.scores) < len(y.scores) or x.to_dict() == y.to_dict())
+        for x, y in zip(s.confidence.alternatives, a.confidence.alternatives, strict=True)
+    ) and np.array_equal(s.run_metrics, a.run_metrics)
+    settled = [len(x.scores) for x in s.confidence.alternatives]
+    print(
+        f"sequential verdict {s.confidence.verdict!r}, seed sets per tree {settled}; "
+        f"equal to pooled on the seed sets it scores: {prefix}"
+    )
+
+
+def report(name: str, judged, wall: float, cpu: float, runs: int):
+    print(f"{name:10s}  wall {wall:6.1f} s  CPU {cpu:6.1f} s  runs {runs}")
+    return judged
 
 
 if __name__ == "__main__":

@@ -284,3 +284,45 @@ def test_animation_run_is_the_verdicts_first_run(stochastic_case):
     sensing, period = result.sim.sensing_distance, result.sim.period
     metrics = compute_metrics(again, sensing_distance=sensing, period=period)
     assert np.array_equal(judged.run_metrics[0], metrics)
+
+
+# --- the sequential verdict ----------------------------------------------------------
+
+
+def test_interim_margin_is_the_t_quantile_at_p_0001():
+    # two-sided t quantiles at p = 0.001, from a table: 3 and 7 degrees of freedom
+    assert confidence.interim_margin(4) == pytest.approx(12.924, abs=1e-3)
+    assert confidence.interim_margin(8) == pytest.approx(5.408, abs=1e-3)
+
+
+def test_settled_only_when_surely_distinguishable_or_same_motion():
+    trees = [parse_tree(t) for t in ("A S R", "A C R", "A C C", "A A S S R R")]
+    decided = confidence.settled(trees)
+    chosen = np.array([1.0, 1.0, 1.0, 1.0])
+    # paired gaps 1, 1.1, 0.9, 1.0: mean 1.0, se 0.0408, 24.5 standard errors > 12.9
+    assert decided(chosen, np.array([2.0, 2.1, 1.9, 2.0]), 1)
+    # gaps 1, 0.2, 0.5, 0.1: mean 0.45, se 0.202, 2.2 standard errors: not yet
+    assert not decided(chosen, np.array([2.0, 1.2, 1.5, 1.1]), 2)
+    # worse by less than the noise, but it moves like the chosen tree: decided anyway
+    assert decided(chosen, np.array([1.0, 1.1, 0.9, 1.0]), 3)
+
+
+def test_sequential_verdict_equals_the_full_one_on_the_seed_sets_it_scores(stochastic_case):
+    """Alternatives settled at a look keep the full verdict's scores on the first seed
+    sets and its verdict (distinguishable); the others, and the chosen tree's runs and
+    animation, are the full verdict's bit for bit."""
+    obs, result, judged = stochastic_case
+    full = assess(result, obs, seeds=8, sequential=False)
+    seq, alts = judged.confidence, full.confidence.alternatives
+    settled = [a for a in seq.alternatives if len(a.scores) < 8]
+    assert [len(a.scores) for a in settled] == [4] * len(settled) and settled
+    for a, b in zip(seq.alternatives, alts, strict=True):
+        assert np.array_equal(a.scores, b.scores[: len(a.scores)])
+        if len(a.scores) == 8:
+            assert a.to_dict() == b.to_dict()
+        else:
+            assert a.distinguishable and b.distinguishable
+    assert np.array_equal(judged.run_metrics, full.run_metrics)
+    assert np.array_equal(judged.run_positions, full.run_positions)
+    assert seq.fidelity == full.confidence.fidelity and seq.verdict == full.confidence.verdict
+    assert seq.to_dict()["confidence"]["looks"] == [4]

@@ -8,7 +8,9 @@ exactly as the search scored it (same normaliser, same score, same replicates), 
 - a runner-up is **distinguishable** when it scores worse than the chosen tree by more
   than the seed noise: the mean of the paired per-seed differences exceeds two standard
   errors of that mean (and a float-rounding floor, ``GAP_FLOOR``). Pairing is sound
-  because every tree of one seed set shares its streams, as in the search;
+  because every tree of one seed set shares its streams, as in the search. The paper
+  grammar's verdict is sequential: at a look (``LOOKS``) a runner-up surely
+  distinguishable by a much stricter margin is settled and not simulated further;
 - two trees with the **same motion** (``motion.py``: proportional leaf vectors) are
   never distinguishable, whatever the simulation says: rounding differences between
   them are amplified by collisions into gaps that look real for deterministic trees;
@@ -31,6 +33,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.stats import t as student_t
 
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.errors import InputError
@@ -99,6 +102,7 @@ class Alternative:
             "mean": self.mean,
             "sd": self.sd,
             "scores": self.scores.tolist(),
+            "seed_sets": len(self.scores),  # fewer than the chosen tree's: settled early
             "gap": self.gap,
             "gap_se": self.gap_se,
             "noise": self.noise,
@@ -118,6 +122,7 @@ class Confidence:
     fidelity: Fidelity
     seeds: int
     replicates: int
+    looks: tuple = ()  # the sequential verdict's looks (seed sets), if any
 
     @property
     def chosen(self) -> Tree:
@@ -139,6 +144,7 @@ class Confidence:
             "confidence": {
                 "seeds": self.seeds,
                 "replicates": self.replicates,
+                "looks": [m for m in self.looks if m < self.seeds],
                 "rule": self.rule,
             },
         }
@@ -159,6 +165,14 @@ class Confidence:
             f"distinguishable: mean paired gap > 2 standard errors and > {GAP_FLOOR:g}, "
             "and not the same motion"
         )
+        looks = [m for m in self.looks if m < self.seeds]
+        if looks:
+            margins = " and ".join(f"{interim_margin(m):.1f} after {m}" for m in looks)
+            rule += (
+                f"; an alternative is settled early (Haybittle-Peto) when its gap exceeds "
+                f"{margins} seed sets' standard errors (two-sided p = {INTERIM_P:g}), and is "
+                "then not simulated on later seed sets"
+            )
         if self.alternatives[0].complexity is None:
             return rule
         return rule + (
@@ -207,16 +221,20 @@ def fresh_inputs(
 
 
 def replicate_scores(
-    trees: list, evaluators, norm: Normaliser, progress=None, first_run=None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Scores (trees, seed sets) and the chosen tree's (trees[0]) runs (runs, frames, C).
+    trees: list, evaluators, norm: Normaliser, progress=None, first_run=None, settle=None
+) -> tuple[list[np.ndarray], np.ndarray]:
+    """Scores (one array per tree: its score on the first seed sets, all of them unless
+    ``settle`` dropped it at a look) and the chosen tree's (trees[0]) runs (runs, frames,
+    C).
 
     evaluators: one per fresh seed set (any iterable; built as it is consumed), each the
     search's own kind of evaluator, given the search's normaliser here: its scoring code
     is the search's, so a score here is one more draw of the search's fitness. The
     paper grammar's evaluators are pooled (``PooledRuns``); others score one by one.
     first_run: a list to which the pooled verdict appends the positions (frames, agents,
-    2) of the chosen tree's first run on the first seed set (the report's animation)."""
+    2) of the chosen tree's first run on the first seed set (the report's animation).
+    settle: the sequential verdict of the pooled path (``settled``): at each look it says
+    which alternatives are decided, and those are simulated on no later seed set."""
     columns, runs = [], []
     pool = None
     for evaluator in evaluators:
@@ -225,6 +243,8 @@ def replicate_scores(
             pool = PooledRuns(trees, evaluator.max_runs, progress, first_run)
         if pool is not None:
             pool.add(evaluator)
+            if settle is not None and pool.added in LOOKS:
+                pool.settle(settle)
             continue
         scores, metrics = evaluator.scores_and_metrics(trees)  # (distinct trees)
         columns.append(scores)
@@ -232,8 +252,8 @@ def replicate_scores(
         if progress is not None:
             progress()
     if pool is not None:
-        columns, runs = pool.finish()
-    return np.stack(columns, axis=1), np.concatenate(runs)
+        return pool.finish()
+    return list(np.stack(columns, axis=1)), np.concatenate(runs)
 
 
 def _poolable(evaluator) -> bool:
@@ -255,10 +275,13 @@ class PooledRuns:
       single runs), so the pooled metrics are those of one seed set at a time, bit for
       bit, whatever the batches;
     - a tree without `random` from the one shared start (I = 1) reads no heading stream,
-      so its run is the same on every seed set: it is simulated on the first and reused.
+      so its run is the same on every seed set: it is simulated on the first and reused;
+    - a tree that ``settle`` drops at a look is simulated on no later seed set (unless
+      its run is the shared one above, which costs nothing more).
 
     ``add`` takes the seed sets' evaluators in order; ``finish`` gives what
-    ``replicate_scores`` returns, per seed set: the scores and the chosen tree's runs."""
+    ``replicate_scores`` returns: each tree's scores on the seed sets it was scored on
+    (always the first ones) and the chosen tree's runs of every seed set."""
 
     def __init__(self, trees: list, max_runs: int, progress=None, first_run=None) -> None:
         self.trees, self.progress, self.first_run = trees, progress, first_run
@@ -266,20 +289,23 @@ class PooledRuns:
         # a batch and one set's) are held beside the batch's own copy of them
         self.batch = max(1, min(POOLED_RUNS, max_runs // 2))
         self.fixed = [_RANDOM not in t.leaves for t in trees]
+        self.active = [True] * len(trees)  # still simulated on new seed sets
         self.added = 0  # seed sets added so far
-        self.sets: list[tuple] = []  # waiting seed sets: (evaluator, run keys, counts)
+        self.sets: list[tuple] = []  # waiting seed sets: (evaluator, trees, keys, counts)
         self.pending: list[tuple] = []  # runs to simulate: (key, evaluator, row, replicate)
         self.queued: set = set()  # the pending runs' keys
         self.done: dict = {}  # key -> metrics (frames, C) of the runs simulated
         self.shared: dict = {}  # fixed tree's key -> its run's metrics, kept for every set
-        self.columns: list[np.ndarray] = []
+        self.scores: list[list[float]] = [[] for _ in trees]
         self.chosen: list[np.ndarray] = []
 
     def add(self, evaluator) -> None:
         rows, reps, counts = evaluator.run_rows(self.trees)
         tree_of = np.repeat(np.arange(len(self.trees)), counts)
-        keys = []
+        keys, scored = [], [self._scored(evaluator, t) for t in range(len(self.trees))]
         for row, rep, t in zip(rows, reps, tree_of, strict=True):
+            if not scored[t]:
+                continue
             key = self._shared_key(evaluator, row, t) or (self.added, len(keys))
             if self.first_run is not None and self.added == 0 and not keys:
                 self._keep_positions(key, evaluator, row, rep)
@@ -287,10 +313,19 @@ class PooledRuns:
                 self.pending.append((key, evaluator, row, rep))
                 self.queued.add(key)
             keys.append(key)
-        self.sets.append((evaluator, keys, counts))
+        trees = [t for t in range(len(self.trees)) if scored[t]]
+        self.sets.append((evaluator, trees, keys, [counts[t] for t in trees]))
         self.added += 1
         if len(self.pending) >= self.batch:
             self._flush()
+
+    def _scored(self, evaluator, tree: int) -> bool:
+        """Whether a tree is scored on this seed set: while active, or for free (its
+        run is the shared one, already simulated)."""
+        if self.active[tree]:
+            return True
+        key = self._shared_key(evaluator, evaluator.run_rows([self.trees[tree]])[0][0], tree)
+        return key is not None and key in self.shared
 
     def _shared_key(self, evaluator, row: np.ndarray, tree: int):
         """The key of a run that every seed set shares (None for the others)."""
@@ -322,27 +357,71 @@ class PooledRuns:
                 evaluator.runs += 1
                 (self.shared if key[0] == "fixed" else self.done)[key] = m
         self.pending, self.queued = [], set()
-        for evaluator, keys, counts in self.sets:
+        for evaluator, trees, keys, counts in self.sets:
             runs = np.stack([self.shared[k] if k[0] == "fixed" else self.done.pop(k) for k in keys])
             split = np.split(runs, np.cumsum(counts)[:-1])
-            self.columns.append(np.array([evaluator.score_runs(r) for r in split]))
+            for t, r in zip(trees, split, strict=True):
+                self.scores[t].append(evaluator.score_runs(r))
             self.chosen.append(split[0])
             if self.progress is not None:
                 self.progress()
         self.sets = []
 
-    def finish(self) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    def settle(self, decided) -> None:
+        """A look: score what is pending, then drop the trees ``decided(chosen scores,
+        its scores, index)`` says are decided."""
+        self._flush()
+        first = np.array(self.scores[0])
+        for t in range(1, len(self.trees)):
+            if self.active[t] and decided(first, np.array(self.scores[t]), t):
+                self.active[t] = False
+
+    def finish(self) -> tuple[list[np.ndarray], np.ndarray]:
         if self.sets or self.pending:
             self._flush()
-        return self.columns, self.chosen
+        return [np.array(s) for s in self.scores], np.concatenate(self.chosen)
+
+
+# The sequential verdict (paper grammar): after LOOKS seed sets an alternative is
+# settled early when it is surely distinguishable, by the Haybittle-Peto rule: its
+# paired gap exceeds the two-sided t quantile at p = INTERIM_P (12.9 standard errors
+# after 4 seed sets, 5.4 after 8) rather than 2. Only that outcome stops early; every
+# other alternative is scored on every seed set and judged by the usual rule, on the
+# same scores as without looks. The chosen tree always gets every seed set (the
+# fidelity's runs).
+LOOKS = (4, 8)
+INTERIM_P = 0.001
+
+
+def interim_margin(seeds: int) -> float:
+    """Standard errors a paired gap must exceed at a look after ``seeds`` seed sets."""
+    return float(student_t.ppf(1.0 - INTERIM_P / 2.0, seeds - 1))
+
+
+def settled(trees: list, signature=None):
+    """The ``settle`` rule of ``replicate_scores``: an alternative is decided at a look
+    when it moves like the chosen tree (never distinguishable, whatever its scores) or
+    when its gap exceeds ``interim_margin`` standard errors and ``GAP_FLOOR``."""
+    signature = signature or motion_signature
+    key = signature(trees[0])
+
+    def decided(chosen: np.ndarray, other: np.ndarray, index: int) -> bool:
+        if signature(trees[index]) == key:
+            return True
+        gap, se, _, _ = compare(chosen, other)
+        return gap > interim_margin(len(other)) * se and gap > GAP_FLOOR
+
+    return decided
 
 
 # --- comparison and verdict --------------------------------------------------------
 
 
 def compare(chosen: np.ndarray, other: np.ndarray) -> tuple[float, float, float, bool]:
-    """(gap, standard error, noise, distinguishable) of other − chosen, paired by seed."""
-    diff = np.asarray(other, dtype=float) - np.asarray(chosen, dtype=float)
+    """(gap, standard error, noise, distinguishable) of other − chosen, paired by seed
+    set: ``other`` may hold fewer seed sets (the first ones), settled at a look."""
+    other = np.asarray(other, dtype=float)
+    diff = other - np.asarray(chosen, dtype=float)[: len(other)]
     noise = float(diff.std(ddof=1)) if len(diff) > 1 else 0.0
     gap, se = float(diff.mean()), noise / math.sqrt(len(diff))
     return gap, se, noise, bool(gap > 2.0 * se and gap > GAP_FLOOR)
@@ -490,17 +569,20 @@ def judge(
     seed set, the search's kind), with the search's normaliser. Keywords: ``channels``
     (names of observed's columns), ``equivalent`` (trees moving like the chosen one),
     ``signature`` and ``complexity`` (see ``_alternatives``), ``progress``, ``first_run``
-    (see ``replicate_scores``)."""
+    (see ``replicate_scores``), ``sequential`` (alternatives settled at the looks)."""
     trees, search_fitness = _candidates(result, alternatives)
     norm = result.normaliser  # fixed by the search: fresh scores are comparable
+    settle = settled(trees, kw.get("signature")) if kw.get("sequential") else None
     scores, runs = replicate_scores(
-        trees, evaluators, norm, kw.get("progress"), kw.get("first_run")
+        trees, evaluators, norm, kw.get("progress"), kw.get("first_run"), settle
     )
     alts = _alternatives(trees, search_fitness, scores, kw.get("signature"), kw.get("complexity"))
     equivalent = kw.get("equivalent", [])
     fid = fidelity(observed, runs, norm, kw.get("channels", CHANNELS))
     text, why = verdict(alts, equivalent, fid)
-    return Confidence(alts, equivalent, text, why, fid, seeds, result.search.replicates), runs
+    looks = LOOKS if kw.get("sequential") else ()
+    conf = Confidence(alts, equivalent, text, why, fid, seeds, result.search.replicates, looks)
+    return conf, runs
 
 
 def assess(
@@ -511,12 +593,15 @@ def assess(
     seeds: int = 16,
     seed: int | None = None,
     progress=None,
+    sequential: bool = True,
 ) -> Assessment:
     """Re-simulate the top `alternatives` trees on `seeds` fresh seed sets and judge.
 
     traj: the observation as given to ``extract`` (it is prepared the same way); seed:
     root of the fresh seed sets (default: the search seed, under its own spawn key);
-    progress: called after each seed set. For the extended grammar see
+    progress: called after each seed set; sequential: alternatives surely
+    distinguishable at a look (``LOOKS``) are not simulated on later seed sets (False:
+    every tree on every seed set). For the extended grammar see
     ``report.extended.assess_extended``."""
     check_seeds(seeds)
     obs, _ = prepare_observation(traj, result.sim)
@@ -540,6 +625,7 @@ def assess(
         equivalent=equivalent,
         progress=progress,
         first_run=first_run,
+        sequential=sequential,
     )
     if first_run:  # kept by the pooled verdict
         positions = first_run[0]

@@ -69,8 +69,8 @@ def animation_data(assessment: Assessment) -> dict:
     """Positions per frame, flattened to [x0, y0, x1, y1, …], rounded to the millimetre."""
     sim = assessment.sim
 
-    def frames(pos):
-        return [[round(float(v), 3) for v in frame.ravel()] for frame in pos]
+    def frames(pos):  # tolist: Python floats at once, the values float(v) gives
+        return [[round(v, 3) for v in frame.ravel().tolist()] for frame in pos]
 
     return {
         "arena": list(sim.arena),

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 __all__ = [
     "tick_frames",
@@ -133,35 +134,112 @@ def closest_approach_radius(
     so a pair drifting side by side is one piece of evidence, not one per tick). Without
     several contacts the value is only an upper bound. On a torus (``period``: (W, H))
     the distances are minimum images: two agents touch across the seam as well.
+
+    Only the pairs within a cut-off are looked at (``_close_pairs``), frame by frame:
+    the same distances and result as over all pairs, in memory of about the contacts
+    (all pairs across 400 frames were 75 GiB at 10,000 agents).
     """
     frames, agents = positions.shape[:2]
     if agents < 2:
         return math.nan, "none", "one agent: no approaches"
     pick = np.unique(np.linspace(0, frames - 1, min(frames, _SAMPLE_FRAMES)).astype(int))
-    i, j = np.triu_indices(agents, 1)
-    diff = positions[pick][:, i] - positions[pick][:, j]
-    if period is not None:
-        diff = _min_image(diff, period)
-    dist = np.linalg.norm(diff, axis=2)  # (sampled ticks, pairs)
-    d = np.sort(dist[dist > 0])
-    if not d.size:
+    sampled = positions[pick]
+    (tick, key, dist), cut = _approaches(sampled, period)
+    if not dist.size:
         return math.nan, "none", "agents coincide"
-    m = float(d[min(2, d.size - 1)])
-    contacts, pairs = _contacts((dist > 0) & (dist <= 1.03 * m))
+    m = float(np.partition(dist, min(2, dist.size - 1))[min(2, dist.size - 1)])
+    if 1.03 * m > cut:  # the contacts reach past the cut-off: look again
+        tick, key, dist = _close_pairs(sampled, period, 1.03 * m)
+    close = dist <= 1.03 * m
+    contacts, pairs = _episodes(tick[close], key[close])
     conf = "high" if contacts >= 10 else "medium" if contacts >= 3 else "low"
     detail = f"{_count(contacts, 'contact')} ({_count(pairs, 'pair')}) within 3% of the closest"
     return m / 2, conf, detail
 
 
+def _approaches(sampled: np.ndarray, period) -> tuple[tuple, float]:
+    """(``_close_pairs`` at a cut-off, that cut-off): one that holds at least three
+    approaches (so the third closest) or every pair; from the first tick's median
+    nearest-neighbour distance, doubled until it does."""
+    cap = _max_distance(sampled, period)
+    cut = min(_typical_spacing(sampled[0], period) or cap, cap)
+    while True:
+        found = _close_pairs(sampled, period, cut)
+        if found[2].size >= 3 or cut >= cap:
+            return found, cut
+        cut = min(2.0 * cut, cap)
+
+
+_PAD = 1e-9  # relative widening of the tree's search: its rounding is not numpy's
+
+
+def _close_pairs(sampled: np.ndarray, period, cut: float):
+    """(sampled tick, pair key i * agents + j, distance) of every pair i < j of every
+    sampled tick whose distance is in (0, cut], the distance computed exactly as over
+    all pairs (``_pair_distances``); a k-d tree per tick proposes the pairs."""
+    agents = sampled.shape[1]
+    extent = float(np.abs(sampled).max()) + (sum(period) if period is not None else 0.0)
+    reach = cut * (1.0 + _PAD) + _PAD * extent
+    ticks, keys, dists = [], [], []
+    for k, points in enumerate(sampled):
+        ij = _tree(points, period).query_pairs(reach, output_type="ndarray")
+        d = _pair_distances(points, ij[:, 0], ij[:, 1], period)
+        ok = (d > 0) & (d <= cut)
+        ticks.append(np.full(int(ok.sum()), k))
+        keys.append(ij[ok, 0].astype(np.int64) * agents + ij[ok, 1])
+        dists.append(d[ok])
+    return np.concatenate(ticks), np.concatenate(keys), np.concatenate(dists)
+
+
+def _pair_distances(points: np.ndarray, i: np.ndarray, j: np.ndarray, period) -> np.ndarray:
+    """Distances of the pairs (i, j) of one tick, with the arithmetic of the pass over
+    all pairs (difference i − j, minimum image, ``np.linalg.norm``): the same bits."""
+    diff = points[i] - points[j]
+    if period is not None:
+        diff = _min_image(diff, period)
+    return np.linalg.norm(diff, axis=1)
+
+
+def _tree(points: np.ndarray, period) -> cKDTree:
+    """A k-d tree of one tick's points (on a torus, wrapped into [0, L) for its
+    periodic distances)."""
+    if period is None:
+        return cKDTree(points)
+    size = np.asarray(period, dtype=np.float64)
+    wrapped = np.mod(points, size)
+    wrapped[wrapped >= size] = 0.0  # a tiny negative rounds up to L
+    return cKDTree(wrapped, boxsize=size)
+
+
+def _typical_spacing(points: np.ndarray, period) -> float | None:
+    """The median positive nearest-neighbour distance of one tick (None: none)."""
+    near = _tree(points, period).query(points, k=2)[0][:, 1]
+    near = near[near > 0]
+    return float(np.median(near)) if near.size else None
+
+
+def _max_distance(sampled: np.ndarray, period) -> float:
+    """A distance no pair exceeds (so a cut-off there holds every pair)."""
+    lo, hi = sampled.min(axis=(0, 1)), sampled.max(axis=(0, 1))
+    span = float(np.hypot(*(hi - lo)))
+    if period is not None:
+        span = min(span, float(np.hypot(*period)) / 2.0)
+    return span * (1.0 + 1e-6) + 1e-300
+
+
+def _episodes(tick: np.ndarray, key: np.ndarray) -> tuple[int, int]:
+    """(episodes, pairs) of the close (tick, pair) entries: an episode is a run of one
+    pair over consecutive sampled ticks."""
+    if not key.size:
+        return 0, 0
+    order = np.lexsort((tick, key))
+    t, p = tick[order], key[order]
+    starts = 1 + int(np.sum((p[1:] != p[:-1]) | (t[1:] != t[:-1] + 1)))
+    return starts, int(np.unique(p).size)
+
+
 def _count(n: int, word: str) -> str:
     return f"{n} {word}" + ("" if n == 1 else "s")
-
-
-def _contacts(close: np.ndarray) -> tuple[int, int]:
-    """(episodes, pairs) of a (ticks, pairs) bool array: an episode is a run of True over
-    consecutive ticks of one pair."""
-    starts = close[0].sum() + (close[1:] & ~close[:-1]).sum()
-    return int(starts), int(close.any(axis=0).sum())
 
 
 def _min_image(d: np.ndarray, period: tuple[float, float]) -> np.ndarray:
