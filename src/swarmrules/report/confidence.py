@@ -33,7 +33,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.stats import t as student_t
+from scipy.special import stdtrit  # the t quantile; scipy.stats takes a second to import
 
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.errors import InputError
@@ -395,7 +395,7 @@ INTERIM_P = 0.001
 
 def interim_margin(seeds: int) -> float:
     """Standard errors a paired gap must exceed at a look after ``seeds`` seed sets."""
-    return float(student_t.ppf(1.0 - INTERIM_P / 2.0, seeds - 1))
+    return float(stdtrit(seeds - 1, 1.0 - INTERIM_P / 2.0))
 
 
 def settled(trees: list, signature=None):

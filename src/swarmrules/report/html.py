@@ -297,6 +297,12 @@ def _status(alt: dict, index: int) -> str:
     return "distinguishable" if alt["distinguishable"] else "within seed noise"
 
 
+def _settled(alt: dict, conf: dict) -> str:
+    """ " (n = k)" for an alternative the sequential verdict settled after k seed sets."""
+    k = alt.get("seed_sets", conf["seeds"])
+    return f" (n = {k}, settled)" if k < conf["seeds"] else ""
+
+
 def _alternatives_table(record: dict) -> str:
     conf = record["confidence"]
     head = (
@@ -311,7 +317,7 @@ def _alternatives_table(record: dict) -> str:
         rows.append(
             f"<tr><td>{i + 1}</td><td><code>{_E(alt['tree'])}</code></td>"
             f'<td class="num">{_num(alt["search_fitness"])}</td>'
-            f'<td class="num">{alt["mean"]:.4f} ± {alt["sd"]:.4f}</td>'
+            f'<td class="num">{alt["mean"]:.4f} ± {alt["sd"]:.4f}{_settled(alt, conf)}</td>'
             f'<td class="num">{gap}</td><td class="num">{noise}</td>'
             f"<td>{_status(alt, i)}</td></tr>"
         )
