@@ -69,8 +69,8 @@ def animation_data(assessment: Assessment) -> dict:
     """Positions per frame, flattened to [x0, y0, x1, y1, …], rounded to the millimetre."""
     sim = assessment.sim
 
-    def frames(pos):
-        return [[round(float(v), 3) for v in frame.ravel()] for frame in pos]
+    def frames(pos):  # tolist: Python floats at once, the values float(v) gives
+        return [[round(v, 3) for v in frame.ravel().tolist()] for frame in pos]
 
     return {
         "arena": list(sim.arena),
@@ -298,6 +298,12 @@ def _status(alt: dict, index: int) -> str:
     return "distinguishable" if alt["distinguishable"] else "within seed noise"
 
 
+def _settled(alt: dict, conf: dict) -> str:
+    """ " (n = k)" for an alternative the sequential verdict settled after k seed sets."""
+    k = alt.get("seed_sets", conf["seeds"])
+    return f" (n = {k}, settled)" if k < conf["seeds"] else ""
+
+
 def _alternatives_table(record: dict) -> str:
     conf = record["confidence"]
     head = (
@@ -312,7 +318,7 @@ def _alternatives_table(record: dict) -> str:
         rows.append(
             f"<tr><td>{i + 1}</td><td><code>{_E(alt['tree'])}</code></td>"
             f'<td class="num">{_num(alt["search_fitness"])}</td>'
-            f'<td class="num">{alt["mean"]:.4f} ± {alt["sd"]:.4f}</td>'
+            f'<td class="num">{alt["mean"]:.4f} ± {alt["sd"]:.4f}{_settled(alt, conf)}</td>'
             f'<td class="num">{gap}</td><td class="num">{noise}</td>'
             f"<td>{_status(alt, i)}</td></tr>"
         )
