@@ -16,6 +16,7 @@ from swarmrules.search.extended import (
     parsimonious,
     polish_starts,
     small_seeds,
+    width,
 )
 from swarmrules.search.gp import GPConfig, mutate_node, neighbours, replace_at, subtree_crossover
 from swarmrules.simulation import random_initial_positions, simulate_trees
@@ -124,6 +125,36 @@ def test_the_answer_is_chosen_on_fresh_seeds():
     fresh = np.array([[2.0, 2.0, 2.0]] * 4)
     fresh[:, 0] = 1.999
     assert choose(ranking, fresh)[1] == 0
+
+
+def test_width_shares_the_tail_among_the_trees_the_extra_bits_name():
+    assert width(0) == pytest.approx(2.0)
+    assert width(-3) == pytest.approx(2.0)  # a simpler rival: the plain two
+    # P(Z > w) = P(Z > 2) / 2**bits: 0.02275 / 2 and / 2**17
+    assert width(1) == pytest.approx(2.27760, abs=1e-5)
+    assert width(17) == pytest.approx(5.09587, abs=1e-5)
+
+
+def test_a_more_complex_tree_must_buy_each_extra_bit():
+    ranking = [
+        # complexity 1 + 4 + 4 + 4 + 1 + 1 = 15: eleven bits more than the truth
+        (parse_node("sequence(cohesion[4], near_wall[2], alignment[2], NE, R)"), 1.0),
+        (parse_node("sequence(C, NE, R)"), 1.1),  # complexity 4, the truth
+        (parse_node("sequence(NE, R)"), 1.2),  # 3
+    ]
+    sd = np.array([-1.5, -0.5, 0.5, 1.5]) / np.std([-1.5, -0.5, 0.5, 1.5], ddof=1)
+    fresh = np.column_stack([1.0 + 0.1 * sd, 1.28 + 0.1 * sd, 1.6 + 0.1 * sd])
+    # se of every difference: sqrt(2 x 0.01 / 4) = 0.0707; the truth is 0.28 = 3.96 se
+    # worse than the complex tree: more than 2, less than width(11) = 4.24
+    assert choose(ranking, fresh)[:2] == (0, 1)
+    fresh[:, 1] = 1.32 + 0.1 * sd  # 4.53 se: the eleven bits are bought
+    assert choose(ranking, fresh)[1] == 0
+    # the simpler `sequence(NE, R)` lies within width(12) = 4.39 of the complex tree
+    # (0.25 / 0.0707 = 3.54), but the truth, one bit more, beats it by more than
+    # width(1) = 2.28 (0.2 / 0.0707 = 2.83): every candidate is a rival, not only the best
+    fresh[:, 2] = 1.25 + 0.1 * sd
+    fresh[:, 1] = 1.05 + 0.1 * sd
+    assert choose(ranking, fresh)[1] == 1
 
 
 def test_candidates_hold_the_best_of_each_smaller_complexity():

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from scipy.stats import norm
 
 from swarmrules.config import SearchConfig, SimConfig, config_dict
 from swarmrules.errors import InputError
@@ -47,6 +48,7 @@ __all__ = [
     "small_seeds",
     "parsimonious",
     "choose",
+    "width",
     "fresh_scores",
 ]
 
@@ -366,26 +368,37 @@ def candidates(ranking: list[tuple[Node, float]], top: int = RESCORED) -> list[i
     return chosen
 
 
+def width(extra_bits: int) -> float:
+    """How many standard errors of the difference a tree ``extra_bits`` more complex
+    must score better by to set a simpler tree aside: ``NOISE_WIDTH`` (a one-sided tail
+    of 2.3%) shared among the 2**extra_bits trees its description length can name (a
+    Bonferroni bound). The search looked at about that many more trees at that size, and
+    the best of many more has a luckier score: 2 at no extra bit, 2.28 at one, 5.10 at
+    17."""
+    tail = norm.sf(NOISE_WIDTH) / 2.0 ** max(extra_bits, 0)
+    return float(norm.isf(tail))
+
+
 def choose(ranking, fresh: np.ndarray) -> tuple[int, int, float]:
     """(reference, answer, noise): the reference is the candidate whose mean fresh score
     is lowest (fresh seeds, so free of the search's winner's curse), the noise the
     standard deviation of its fresh scores, the answer the simplest candidate (then the
-    better mean) whose mean lies within ``NOISE_WIDTH`` standard errors of the
-    difference of the two means (each tree's own spread over the sets; the sets are
-    common to all candidates, but their correlation is not relied on). A candidate
-    whose runs nothing random changes has no spread: against a deterministic reference
-    it must score as well. ``ranking``: the candidates, (tree, search score); fresh
-    (sets, candidates)."""
+    better mean) that no candidate beats by more than ``width(extra bits)`` standard
+    errors of the difference of the two means (each tree's own spread over the sets;
+    the sets are common to all candidates, but their correlation is not relied on): a
+    more complex tree must buy each extra bit. A pair whose runs nothing random changes
+    has no spread: the simpler tree must then score as well. ``ranking``: the
+    candidates, (tree, search score); fresh (sets, candidates)."""
     mean = fresh.mean(axis=0)
     var = fresh.var(axis=0, ddof=1)
     ref = int(np.argmin(mean))
     noise = float(np.sqrt(var[ref]))
-    se = np.sqrt((var + var[ref]) / len(fresh))
-    fits = [
-        (complexity(t), mean[i], i)
-        for i, (t, _) in enumerate(ranking)
-        if mean[i] <= mean[ref] + NOISE_WIDTH * se[i]
-    ]
+    size = np.array([complexity(t) for t, _ in ranking])
+    se = np.sqrt((var[:, None] + var[None, :]) / len(fresh))  # [i, j]
+    widths = {d: width(d) for d in set((size[None, :] - size[:, None]).ravel().tolist())}
+    limit = np.vectorize(widths.get)(size[None, :] - size[:, None]) * se
+    beaten = (mean[:, None] - mean[None, :] > limit).any(axis=1)
+    fits = [(size[i], mean[i], i) for i in range(len(ranking)) if not beaten[i]]
     return ref, min(fits)[2], noise
 
 
