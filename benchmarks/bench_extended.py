@@ -5,7 +5,9 @@ answer is behaviourally identical to the target: the same canonical form, or the
 motion bit for bit (simulated from the target's start, headings and random streams, and
 from 3 more random starts). Prints the share recovered, a per-node-type table (targets
 holding each node type, and how many were recovered), the seconds per extraction, and
-writes one JSON line per target.
+writes one JSON line per target (with both trees' complexity, the description length
+the answer is chosen by); the misses are counted as more complex, as complex or simpler
+than their target.
 
     nice -n 5 .venv/bin/python benchmarks/bench_extended.py --targets 50 -o runs/extended.jsonl
 
@@ -30,7 +32,7 @@ import numpy as np
 
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.observation import Trajectory
-from swarmrules.search.extended import extract_extended
+from swarmrules.search.extended import complexity, extract_extended
 from swarmrules.search.gp import GPConfig
 from swarmrules.simulation import draw_headings, random_initial_positions
 from swarmrules.simulation.extended import simulate_nodes, unit_headings
@@ -87,6 +89,14 @@ def paper_planted(seed: int, cfg: SimConfig):
     return canonical(from_paper(tree)), init, np.zeros((cfg.agents, 2)), heads
 
 
+_DIRECTIONS = ("more complex", "as complex", "simpler")
+
+
+def _direction(extra: int) -> str:
+    """How a missed answer's description length compares with the target's."""
+    return _DIRECTIONS[0] if extra > 0 else _DIRECTIONS[1] if extra == 0 else _DIRECTIONS[2]
+
+
 def gp_config(args) -> GPConfig:
     given = {"population": args.population, "generations": args.generations}
     return GPConfig(**{k: v for k, v in given.items() if v is not None})
@@ -103,6 +113,7 @@ def run_targets(args) -> int:
     lines = []
     observed_only = 0
     cpu = []
+    misses: Counter = Counter()
     polish = {} if args.polish is None else {"polish": args.polish}
     chosen = [int(k) for k in args.only.split(",")] if args.only else range(args.targets)
     for k in chosen:
@@ -117,6 +128,8 @@ def run_targets(args) -> int:
         same_form = canonical(res.tree).text == tree.text
         here, fresh = (True, True) if same_form else same_motion(res.tree, tree, *start, cfg)
         found += fresh
+        if not fresh:
+            misses[_direction(complexity(res.tree) - complexity(tree))] += 1
         observed_only += here and not fresh
         for kind in node_types(tree):
             holding[kind] += 1
@@ -125,6 +138,8 @@ def run_targets(args) -> int:
             "target": k,
             "tree": tree.text,
             "found": res.tree.text,
+            "complexity": complexity(tree),
+            "found_complexity": complexity(res.tree),
             "recovered": fresh,
             "same_form": bool(same_form),
             "same_on_observation": here,
@@ -145,6 +160,7 @@ def run_targets(args) -> int:
     print("  bit-identical motion from the target's start and streams and 3 fresh ones")
     print(f"  {observed_only} more move bit for bit as the target on the observation only")
     print(f"  (the data cannot tell them apart): {found + observed_only}/{n}")
+    print("  misses: " + ", ".join(f"{misses[k]} {k}" for k in _DIRECTIONS))
     print(f"seconds per extraction: median {np.median(seconds):.1f}, max {max(seconds):.1f}")
     print(f"CPU seconds (user + sys, all threads): median {np.median(cpu):.1f}, max {max(cpu):.1f}")
     print("\nnode type              targets  recovered")
