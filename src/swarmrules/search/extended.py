@@ -258,14 +258,15 @@ def start_headings(obs: Trajectory, rng: np.random.Generator, runs: int) -> np.n
     return rows
 
 
-def _windows(frames: int, window: int | None) -> tuple[list[int], int]:
-    """Start frames and length (ticks) of the windows: one from frame 0 (so the first
-    tick is scored too), then windows end to end over frames 1 .. frames - 1; None or a
-    window as long as that: one run from frame 1."""
+def _windows(frames: int, window: int | None, from_zero: bool = False) -> tuple[list[int], int]:
+    """Start frames and length (ticks) of the windows: end to end over frames 1 ..
+    frames - 1, and, ``from_zero`` (every heading at frame 0 known), first one from frame
+    0 so that the first tick is scored too; None or a window as long as that: one run
+    from frame 1."""
     ticks = frames - 2
     if window is None or window >= ticks:
         return [1], ticks
-    return [0] + list(range(1, frames - window, window)), window
+    return [0] * from_zero + list(range(1, frames - window, window)), window
 
 
 def _observation_start(obs, search, sim, rng, runs, window):
@@ -279,7 +280,7 @@ def _observation_start(obs, search, sim, rng, runs, window):
         raise InputError(
             "the extended grammar needs at least 3 frames (headings from the first step)"
         )
-    starts, ticks = _windows(obs.frames, window)
+    starts, ticks = _windows(obs.frames, window, bool(_tracked(obs, 0).all()))
     first = start_headings(obs, rng, runs)
     parts = [extended_start(obs, f, first, sim) for f in starts]
     drawn = max(len(p[0]) for p in parts)
