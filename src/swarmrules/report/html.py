@@ -242,7 +242,7 @@ def _windows_note(record: dict) -> str:
     return (
         f'<p class="small">As the search scores them: windows of {record["window"]} ticks, '
         "each run restarted from the observed positions, headings and last steps (the "
-        "first from frame 0, its headings drawn where the tracker has none); the lines "
+        "first from frame 0 when the tracker gives every heading there); the lines "
         "break where a window starts. The pictures above are one free run from frame 1.</p>"
     )
 
