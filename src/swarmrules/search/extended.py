@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
-from scipy.stats import norm
+from scipy.special import ndtr, ndtri  # the normal tails; scipy.stats takes a second to import
 
 from swarmrules.config import SearchConfig, SimConfig, config_dict
 from swarmrules.errors import InputError
@@ -433,8 +433,8 @@ def width(extra_bits: int) -> float:
     Bonferroni bound). The search looked at about that many more trees at that size, and
     the best of many more has a luckier score: 2 at no extra bit, 2.28 at one, 5.10 at
     17."""
-    tail = norm.sf(NOISE_WIDTH) / 2.0 ** max(extra_bits, 0)
-    return float(norm.isf(tail))
+    tail = ndtr(-NOISE_WIDTH) / 2.0 ** max(extra_bits, 0)
+    return float(-ndtri(tail))
 
 
 def choose(ranking, fresh: np.ndarray) -> tuple[int, int, float]:
