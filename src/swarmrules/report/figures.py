@@ -168,17 +168,20 @@ def _node_label(node, color: str) -> tuple[str, dict]:
     return text, {"bbox": box}
 
 
-def draw_fit_by_size(by_size: list[dict], chosen: int, tolerance: float = 0.0, ax=None):
+def draw_fit_by_size(by_size: list[dict], chosen: int, margins=None, ax=None):
     """Fit against complexity: the best score at each complexity (nodes plus parameter bits)
     the search met, the chosen (simplest within the seed noise) tree marked, and the
-    band of scores within ``tolerance`` of the best."""
+    band each complexity's tree may lie above the best score and still be chosen
+    (``margins``, one per row of ``by_size``; None: no band)."""
     fig, ax = _axes(ax, (6, 3.4))
     sizes = [row["complexity"] for row in by_size]
     scores = [row["fitness"] for row in by_size]
     ax.plot(sizes, scores, "o-", color=GREY, ms=4, label="best score at that complexity")
     best = min(scores)
-    if tolerance > 0:
-        ax.axhspan(best, best + tolerance, color=ORANGE, alpha=0.2, lw=0, label="within seed noise")
+    if margins is not None and max(margins) > 0:
+        top = [best + m for m in margins]
+        ax.fill_between(sizes, best, top, step="mid", color=ORANGE, alpha=0.2, lw=0,
+                        label="within seed noise")  # fmt: skip
     if chosen in sizes:
         ax.plot(chosen, scores[sizes.index(chosen)], "o", color=GREEN, ms=9, label="chosen")
     ax.set_xlabel("complexity (nodes + parameter bits)")

@@ -18,7 +18,7 @@ from swarmrules.observation import atomic_write
 from swarmrules.report import figures
 from swarmrules.report.confidence import Assessment, verdict_kind
 from swarmrules.report.fidelity import NOT_REPRODUCED
-from swarmrules.search.extended import NOISE_SETS, NOISE_WIDTH
+from swarmrules.search.extended import NOISE_SETS, NOISE_WIDTH, width
 from swarmrules.trees import parse_tree
 from swarmrules.trees.extended import parse_node
 from swarmrules.world.record import world_rows
@@ -59,8 +59,7 @@ def render_figures(assessment: Assessment, record: dict) -> dict[str, bytes]:
     }
     if extended:
         chosen = a.confidence.alternatives[0].complexity
-        tolerance = NOISE_WIDTH * record["seed_noise"] / NOISE_SETS**0.5
-        fit = figures.draw_fit_by_size(record["fit_by_size"], chosen, tolerance)
+        fit = figures.draw_fit_by_size(record["fit_by_size"], chosen, fit_margins(record))
         out["fit_by_size"] = figures.png_bytes(fit)
     return out
 
@@ -247,6 +246,16 @@ def _windows_note(record: dict) -> str:
     )
 
 
+def fit_margins(record: dict) -> list[float]:
+    """How far above the best score each complexity's tree may lie and be chosen (the
+    rule of ``choose``, with the best tree's own spread for both): ``width`` of its bits
+    below the best tree's standard errors of the difference, ``width(0)`` at or above."""
+    rows = record["fit_by_size"]
+    top = min(rows, key=lambda r: r["fitness"])["complexity"]
+    se = record["seed_noise"] * (2.0 / NOISE_SETS) ** 0.5
+    return [width(max(top - r["complexity"], 0)) * se for r in rows]
+
+
 def _fit_by_size(record: dict, fig: dict) -> str:
     if record.get("grammar") != "extended":
         return ""
@@ -258,9 +267,11 @@ def _fit_by_size(record: dict, fig: dict) -> str:
     head = "<tr><th>complexity</th><th>best score</th><th>tree</th></tr>"
     note = (
         '<p class="small">Complexity: one per node plus the bits naming each parameter\'s '
-        "value. The answer is the simplest tree whose mean score on fresh seed sets lies "
-        f"within {NOISE_WIDTH:g} standard errors of the difference from the best mean (the "
-        "band: the best tree's own share; a tree with a spread of its own gets more).</p>"
+        "value. The answer is the simplest tree whose mean score on fresh seed sets no "
+        f"candidate beats by more than {NOISE_WIDTH:g} standard errors of the difference, "
+        "widened for a rival with more bits (a Bonferroni share per bit: "
+        f"{width(1):.2f} at one bit more, {width(4):.2f} at four). The band: the best tree's "
+        "spread for both; a tree with a spread of its own gets more.</p>"
     )
     return f"<h2>Fit against complexity</h2>{fig['fit_by_size']}{note}<table>{head}{rows}</table>"
 
