@@ -376,16 +376,29 @@ def polish_starts(ranking: list[tuple[Node, float]], polish: int) -> list[tuple[
     without `random` (the energy score credits a noisy tree's spread, so near a
     deterministic truth the best-ranked trees are often noisy ones), and the best tree of
     each size up to ``SMALL`` (a short truth is often one edit from the best short
-    tree, e.g. an action that a condition guards). None when ``polish`` is 0."""
+    tree, e.g. an action that a condition guards). None when ``polish`` is 0.
+
+    Once a tree fits exactly (``exact``) only the short starts and the exact trees are
+    kept: no tree's expected energy score is below 0 (E|X - y| >= E|X - X'| / 2 by the
+    triangle inequality), so a descent from a worse tree toward a better score than the
+    best's could only find seed noise (``choose`` re-scores it away), and it walked up
+    to ``sweeps`` sweeps of noisy neighbours."""
     if polish <= 0:
         return []
-    plain = [(t, f) for t, f in ranking if not t.stochastic]
     small: dict[int, tuple[Node, float]] = {}
     for t, f in ranking:
         small.setdefault(nodes_and_params(t), (t, f))
     shorts = [small[c] for c in sorted(small) if c <= SMALL]
-    starts = {t.text: (t, f) for t, f in ranking[:polish] + plain[:polish] + shorts}
+    top = [(t, f) for t, f in ranking if f <= 0.0] if exact(ranking) else ranking
+    plain = [(t, f) for t, f in top if not t.stochastic]
+    starts = {t.text: (t, f) for t, f in top[:polish] + plain[:polish] + shorts}
     return list(starts.values())
+
+
+def exact(ranking: list[tuple[Node, float]]) -> bool:
+    """Whether a tree whose runs nothing random changes scores 0: it reproduces every
+    observed window's metrics, the least score any tree can expect."""
+    return any(f == 0.0 and not t.stochastic for t, f in ranking)
 
 
 def fresh_scores(obs, search, sim, channels, trees, scores, norm, window=None) -> np.ndarray:
