@@ -197,6 +197,23 @@ def test_a_guarded_action_is_recovered_by_a_small_search():
     assert (again.tree, again.noise, again.ranking) == (res.tree, res.noise, res.ranking)
 
 
+def test_an_exact_fit_keeps_only_the_short_polish_starts():
+    # a deterministic tree at 0 fits exactly: the worse long tree is no longer a start,
+    # the short one is; a noisy tree at 0 or below fits nothing exactly
+    noisy = parse_node("sequence(fallback(neighbours_at_least[3,1], north_west), noise[120])")
+    fit = parse_node("sequence(north_west, north_west, separation)")
+    long = parse_node("sequence(fallback(neighbours_at_least[5,2], keep_heading), inertia[0.9])")
+    short = parse_node("sequence(north_west)")
+
+    def starts(ranking):
+        return [t.text for t, _ in polish_starts(ranking, 3)]
+
+    rest = [(long, 0.6), (short, 2.4)]
+    assert starts([(noisy, -0.02), (fit, 0.0), *rest]) == [noisy.text, fit.text, short.text]
+    assert long.text in starts([(noisy, -0.02), (fit, 0.1), *rest])
+    assert long.text in starts([(noisy, 0.0), *rest])
+
+
 def test_a_random_target_is_chosen_on_fresh_seeds():
     # `sequence(random)` is the answer though a bigger noisy tree scores better on the
     # search's seeds; the answer and its noise come from 4 fresh seed sets

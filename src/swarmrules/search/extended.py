@@ -378,8 +378,8 @@ def polish_starts(ranking: list[tuple[Node, float]], polish: int) -> list[tuple[
     each size up to ``SMALL`` (a short truth is often one edit from the best short
     tree, e.g. an action that a condition guards). None when ``polish`` is 0.
 
-    Once a tree fits exactly (``exact``) only the short starts and the exact trees are
-    kept: no tree's expected energy score is below 0 (E|X - y| >= E|X - X'| / 2 by the
+    Once a tree fits exactly (``exact``) only the short starts and the trees that score
+    0 or less are kept: no tree's expected energy score is below 0 (E|X - y| >= E|X - X'| / 2 by the
     triangle inequality), so a descent from a worse tree toward a better score than the
     best's could only find seed noise (``choose`` re-scores it away), and it walked up
     to ``sweeps`` sweeps of noisy neighbours."""
