@@ -18,7 +18,15 @@ from swarmrules.search.extended import (
     small_seeds,
     width,
 )
-from swarmrules.search.gp import GPConfig, mutate_node, neighbours, replace_at, subtree_crossover
+from swarmrules.search.gp import (
+    GPConfig,
+    mutate_node,
+    neighbours,
+    prune,
+    removals,
+    replace_at,
+    subtree_crossover,
+)
 from swarmrules.simulation import random_initial_positions, simulate_trees
 from swarmrules.simulation.extended import simulate_nodes, unit_headings
 from swarmrules.trees import parse_tree
@@ -50,6 +58,42 @@ def test_operators_keep_node_types_and_limits():
         # a condition is only ever replaced by a condition, an action by an action
         if n.size == tree.size and n.kind == tree.kind:
             assert n.children[0].kind == 3 and n.children[1].kind == 2
+
+
+def test_removals_drop_one_child_of_any_composite():
+    tree = parse_node("fallback(misaligned[45,3], sequence(alone[1], NE), NW)")
+    assert [t.text for t in removals(tree)] == [
+        "fallback(sequence(alone[1], north_east), north_west)",
+        "fallback(misaligned[45,3], north_west)",
+        "fallback(misaligned[45,3], sequence(alone[1], north_east))",
+        "fallback(misaligned[45,3], sequence(north_east), north_west)",
+        "fallback(misaligned[45,3], sequence(alone[1]), north_west)",
+    ]
+    assert set(map(str, removals(tree))) <= {str(n) for n in neighbours(tree, GPConfig())}
+    assert removals(parse_node("sequence(NE)")) == []
+
+
+def test_prune_scores_every_tree_the_removals_reach_once():
+    # from fallback(a, b, c): the three pairs (two conditions alone never act: stop),
+    # then the singles not seen yet (north_west; the conditions alone are stop again);
+    # canonical forms, in breadth-first batches
+    batches = []
+
+    def evaluate(trees):
+        batches.append([t.text for t in trees])
+        return np.zeros(len(trees))
+
+    tree = parse_node("fallback(misaligned[45,3], near_wall[2], NW)")
+    assert prune(evaluate, [tree], GPConfig()) == 4
+    assert batches == [
+        [
+            "fallback(near_wall[2], north_west)",
+            "fallback(misaligned[45,3], north_west)",
+            "sequence(stop)",
+        ],
+        ["sequence(north_west)"],
+    ]
+    assert prune(evaluate, [parse_node("sequence(NE)")], GPConfig()) == 0
 
 
 def test_parsimony_takes_the_simplest_tree_within_the_tolerance():

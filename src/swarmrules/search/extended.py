@@ -22,7 +22,7 @@ from swarmrules.metrics.motion import check_channels, measure
 from swarmrules.observation import Trajectory
 from swarmrules.search.evaluator import Evaluator
 from swarmrules.search.extract import _streams, candidate_config, prepare_observation
-from swarmrules.search.gp import GeneticProgram, GPConfig, leaf_options, local_search
+from swarmrules.search.gp import GeneticProgram, GPConfig, leaf_options, local_search, prune
 from swarmrules.search.memory import check_extraction
 from swarmrules.simulation import draw_headings, random_initial_positions
 from swarmrules.simulation.extended import (
@@ -513,6 +513,8 @@ def extract_extended(
     polish = 0 if paper_only else polish
     for tree0, f0 in polish_starts(evaluator.ranking(), polish):
         local_search(evaluator, tree0, f0, gp)
+    if not paper_only:
+        prune(evaluator, [t for t, _ in evaluator.ranking(RESCORED)], gp)
     ranking = evaluator.ranking()
     best, best_f = ranking[0]
     pool = [ranking[i] for i in candidates(ranking)]

@@ -40,6 +40,8 @@ __all__ = [
     "local_search",
     "mutate_node",
     "neighbours",
+    "prune",
+    "removals",
     "replace_at",
     "subtree_crossover",
 ]
@@ -241,10 +243,7 @@ def neighbours(node: Node, cfg: GPConfig) -> list[Node]:
         out.append(
             replace_at(node, i, Node(FB if target.kind == SEQ else SEQ, children=target.children))
         )
-        for k in range(len(target.children)):
-            if len(target.children) > 1:
-                kids = target.children[:k] + target.children[k + 1 :]
-                out.append(replace_at(node, i, Node(target.kind, children=kids)))
+        out += _removed(node, i, target)
         kids = target.children
         for new in actions:
             out.append(replace_at(node, i, Node(target.kind, children=kids + (new,))))
@@ -252,6 +251,45 @@ def neighbours(node: Node, cfg: GPConfig) -> list[Node]:
             grown = kids[:k] + (new,) + kids[k:]
             out.append(replace_at(node, i, Node(target.kind, children=grown)))
     return [t for t in out if _fits(t, cfg)]
+
+
+def _removed(node: Node, i: int, target: Node) -> list[Node]:
+    """``node`` with one child of its preorder node ``i`` (``target``) removed, each
+    child in turn; none when ``target`` has a single child."""
+    if len(target.children) < 2:
+        return []
+    kids = target.children
+    return [
+        replace_at(node, i, Node(target.kind, children=kids[:k] + kids[k + 1 :]))
+        for k in range(len(kids))
+    ]
+
+
+def removals(node: Node) -> list[Node]:
+    """Trees one child removal away from ``node`` (any composite, any child)."""
+    return [t for i, n in enumerate(node.nodes()) if n.children for t in _removed(node, i, n)]
+
+
+def prune(evaluate, trees: list[Node], cfg: GPConfig) -> int:
+    """Score every tree that removing children from ``trees`` reaches (breadth first,
+    one batch per level); returns how many. A descent moves only to a strictly better
+    neighbour, so a tree that a redundant child (e.g. a condition that never fires on
+    the observation) makes score a rounding error better than the tree without it is
+    never left, and the simpler tree is never scored; this puts it in the ranking, for
+    the parsimonious choice to weigh on fresh seed sets."""
+    seen = {canonical(t).canonical for t in trees}
+    level, count = list(trees), 0
+    while level:
+        level = [
+            t
+            for parent in level
+            for t in map(canonical, removals(parent))
+            if _fits(t, cfg) and not (t.canonical in seen or seen.add(t.canonical))
+        ]
+        if level:
+            evaluate(level)
+            count += len(level)
+    return count
 
 
 def local_search(evaluate, start: Node, score: float, cfg: GPConfig, sweeps: int = 10):
