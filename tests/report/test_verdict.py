@@ -73,3 +73,43 @@ def test_a_swarm_outside_the_grammar_gets_no_good_fit():
     assert not conf.fidelity.good
     assert "not reproduced well" in conf.explanation  # the old explanation is kept
     assert "max_shift" in conf.fidelity.not_reproduced
+
+
+def _pair(gap: float, bits: int):
+    """The chosen `sequence(NE, R)` (complexity 3) and a rival ``bits`` more complex,
+    ``gap`` better on 4 fresh sets, each with a deviation of 0.1 over them (the
+    differences constant, so the paired standard error is 0)."""
+    from swarmrules.report.confidence import Alternative
+    from swarmrules.trees.extended import parse_node
+
+    sd = 0.1 * np.array([-1.5, -0.5, 0.5, 1.5]) / np.std([-1.5, -0.5, 0.5, 1.5], ddof=1)
+    rival = (
+        "sequence(alignment[4], NE, R)" if bits == 4 else "sequence(cohesion[4], C, NE, R)"
+    )  # 7, 8
+    chosen = Alternative(parse_node("sequence(NE, R)"), 1.0, 1.0 + sd, complexity=3)
+    other = Alternative(
+        parse_node(rival), 1.0, 1.0 - gap + sd, -gap, 0.0, 0.0, False, False, 3 + bits
+    )
+    return chosen, other
+
+
+def test_rivals_follow_the_search_rule():
+    from swarmrules.report.confidence import _rivals
+    from swarmrules.search.extended import choose, complexity, width
+
+    se = np.sqrt(2 * 0.01 / 4)  # 0.0707: each tree's own spread, as choose has it
+    for bits in (4, 5):
+        for gap in (0.15, 0.205, 0.215, 0.22, 0.23, 0.35):
+            chosen, other = _pair(gap, bits)
+            rivals, aside = _rivals([chosen, other])
+            # the report lists the rival exactly when choose would answer it instead
+            fresh = np.column_stack([other.scores, chosen.scores])
+            ranking = [(other.tree, 1.0), (chosen.tree, 1.0)]
+            assert (rivals == [other]) == (gap > width(bits) * se)
+            assert (rivals == [other]) == (choose(ranking, fresh)[1] == 0)
+            assert (aside == [other]) != (rivals == [other])
+    # hand-computed: width(4) x se = 2.9841 x 0.0707 = 0.2110; width(5): 3.1902, 0.2256.
+    # Before, 2 deviations of the chosen tree (0.2): 0.205 was a rival at 4 and 5 bits
+    assert complexity(_pair(0.2, 5)[1].tree) == 8
+    assert not _rivals(list(_pair(0.205, 4)))[0] and _rivals(list(_pair(0.215, 4)))[0]
+    assert not _rivals(list(_pair(0.22, 5)))[0] and _rivals(list(_pair(0.23, 5)))[0]

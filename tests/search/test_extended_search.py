@@ -13,6 +13,7 @@ from swarmrules.search.extended import (
     complexity,
     extract_extended,
     nodes_and_params,
+    outscores,
     parsimonious,
     polish_starts,
     small_seeds,
@@ -155,6 +156,71 @@ def test_a_more_complex_tree_must_buy_each_extra_bit():
     fresh[:, 2] = 1.25 + 0.1 * sd
     fresh[:, 1] = 1.05 + 0.1 * sd
     assert choose(ranking, fresh)[1] == 1
+
+
+# each column's deviation over the 4 sets is exactly 0.1 (and over 8, 16 repeats of it)
+_SD = 0.1 * np.array([-1.5, -0.5, 0.5, 1.5]) / np.std([-1.5, -0.5, 0.5, 1.5], ddof=1)
+
+
+def _sequential(gaps: list[float], later_gap=None):
+    """choose() on the pyvicsek pair: `sequence(alignment[4], noise[60])` (8) against
+    `sequence(keep_heading, noise[15])` (5, three bits fewer), and a far worse
+    deterministic `sequence(NE)`; the simpler tree is gaps[0] worse on the first 4 sets
+    and later_gap (default the same) on every later 4. Returns (answer, calls)."""
+    ranking = [
+        (parse_node("sequence(alignment[4], noise[60])"), 1.0),
+        (parse_node("sequence(keep_heading, noise[15])"), 1.1),
+        (parse_node("sequence(NE)"), 3.0),
+    ]
+    later = gaps[0] if later_gap is None else later_gap
+    calls = []
+
+    def more(which, first, end):
+        calls.append((which, first, end))
+        block = {0: 1.0 + _SD, 1: 1.0 + later + _SD, 2: np.full(4, 3.0)}
+        return np.column_stack([np.tile(block[i], (end - first) // 4) for i in which])
+
+    fresh = np.column_stack([1.0 + _SD, 1.0 + gaps[0] + _SD, np.full(4, 3.0)])
+    return choose(ranking, fresh, more)[1], calls, choose(ranking, fresh)[1]
+
+
+def test_undecided_pairs_get_more_fresh_sets():
+    w = width(3)  # 2.765: P(Z > w) = P(Z > 2) / 8
+    assert w == pytest.approx(2.7653, abs=1e-4)
+    se4 = np.sqrt(2 * 0.01 / 4)  # 0.0707
+    # 0.15 = 2.12 se: short of width(3) (kept on 4 sets), beyond width(3) / 2 = 1.38
+    # (undecided): 4 more sets for the pair alone (not the far worse third tree), then
+    # se = sqrt(2 x (0.06 / 7) / 8) = 0.0463, 3.24 se: the three bits are bought
+    answer, calls, first = _sequential([0.15])
+    assert 0.15 / se4 == pytest.approx(2.121, abs=1e-3) and first == 1
+    assert calls == [([0, 1], 4, 8)] and answer == 0
+    # 0.11 = 1.56 se (undecided), then 2.38 se on 8 sets, beyond w / sqrt(2) = 1.96:
+    # undecided again; on 16, se = sqrt(2 x (0.12 / 15) / 16) = 0.0316, 3.48 se: aside
+    answer, calls, first = _sequential([0.11])
+    assert calls == [([0, 1], 4, 8), ([0, 1], 8, 16)] and (answer, first) == (0, 1)
+    # the same start, but the later sets show no gap: the simpler tree is kept
+    answer, calls, _ = _sequential([0.11], later_gap=0.0)
+    assert answer == 1 and len(calls) == 1  # 0.055 = 1.08 se on 8 sets: decided, kept
+    # clear on 4 sets either way: decided as before, nothing re-scored
+    for gap, expected in ((0.09, 1), (0.25, 0)):  # 1.27 se (< 1.38), 3.54 se (> 2.77)
+        answer, calls, first = _sequential([gap])
+        assert calls == [] and answer == first == expected
+
+
+def test_deterministic_candidates_cost_no_more_sets():
+    ranking = [(parse_node("sequence(alignment[4], NE)"), 0.0), (parse_node("sequence(NE)"), 0.1)]
+
+    def more(which, first, end):
+        raise AssertionError("re-scored a pair without spread")
+
+    fresh = np.array([[0.0, 0.1]] * 4)
+    assert choose(ranking, fresh, more)[1] == 0
+
+
+def test_outscores_is_width_standard_errors():
+    assert outscores(2.28 * 0.1, 0.1, 1) and not outscores(2.27 * 0.1, 0.1, 1)
+    assert outscores(1e-9, 0.0, 5) and not outscores(0.0, 0.0, 5)
+    assert outscores(2.01, 1.0, -2) and not outscores(1.99, 1.0, -2)  # a simpler rival: 2
 
 
 def test_candidates_hold_the_best_of_each_smaller_complexity():

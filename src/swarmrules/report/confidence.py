@@ -44,6 +44,7 @@ from swarmrules.report.fidelity import GAP_FLOOR, Fidelity, fidelity
 from swarmrules.report.motion import equivalent_trees, motion_signature
 from swarmrules.search import Evaluator, prepare_observation
 from swarmrules.search.cluster import measure
+from swarmrules.search.extended import outscores
 from swarmrules.search.extract import ExtractionResult, initial_states
 from swarmrules.simulation import draw_headings, simulate
 from swarmrules.trees import ACTIONS, Tree, encode_batch
@@ -176,8 +177,9 @@ class Confidence:
         if self.alternatives[0].complexity is None:
             return rule
         return rule + (
-            f"; a more complex tree counts only when it scores better by more than "
-            f"{PARSIMONY:g} standard deviations of the chosen tree's fresh scores"
+            "; a tree b bits more complex counts only when it scores better by more than "
+            "width(b) standard errors of the difference of the means (2 shared among the "
+            "2^b trees b bits can name: 2.28 at 1), the search's rule"
         )
 
 
@@ -481,15 +483,14 @@ def verdict_kind(text: str) -> str:
     return next(k for k in VERDICT_KINDS if text.startswith(k))
 
 
-# An extended tree more complex than the chosen one is a rival only when it scores
-# better on the fresh seeds by more than this many standard deviations of the chosen
-# tree's score: the parsimony rule of the search (search.extended.NOISE_WIDTH) again.
-PARSIMONY = 2.0
-
-
 def _outscores(alt: Alternative, chosen: Alternative) -> bool:
-    """Whether a more complex tree fits clearly better than the simpler chosen one."""
-    return alt.gap < -max(PARSIMONY * chosen.sd, 2.0 * alt.gap_se, GAP_FLOOR)
+    """Whether a more complex tree fits clearly better than the simpler chosen one: the
+    search's own rule (``search.extended.outscores``: by more than ``width(extra bits)``
+    standard errors of the difference of the two means, each tree's own spread over its
+    fresh sets), and by more than the rounding floor ``GAP_FLOOR``."""
+    var_n = chosen.sd**2 / len(chosen.scores) + alt.sd**2 / len(alt.scores)
+    bits = alt.complexity - chosen.complexity
+    return bool(outscores(-alt.gap, math.sqrt(var_n), bits)) and -alt.gap > GAP_FLOOR
 
 
 def _rivals(alternatives: list[Alternative]) -> tuple[list[Alternative], list[Alternative]]:

@@ -55,6 +55,7 @@ __all__ = [
     "parsimonious",
     "choose",
     "width",
+    "outscores",
     "fresh_scores",
 ]
 
@@ -62,6 +63,9 @@ NOISE_SETS = 4  # fresh seed sets that measure the best tree's seed noise
 NOISE_WIDTH = 2.0  # "within seed noise": at most this many standard errors worse
 SMALL = 4  # the polish also starts from the best tree of each size (nodes + parameters) to this
 RESCORED = 10  # best trees re-scored on fresh seed sets before the answer is chosen
+# the looks of the sequential choice (seed sets): the pairs still undecided after
+# NOISE_SETS get their trees re-scored on sets up to the next look
+FRESH_LOOKS = (NOISE_SETS, 8, 16)
 # the leaves that read an agent's heading or last step (all the others read positions)
 HEADING_READERS = ("alignment", "keep_heading", "limit_turn", "inertia", "misaligned")
 WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
@@ -157,6 +161,8 @@ class ExtendedResult:
     normaliser: Normaliser | None = None
     warnings: list[str] = field(default_factory=list)
     window: int | None = WINDOW  # ticks per window of the scoring runs (None: one run)
+    # the sequential choice: candidates, the answer after NOISE_SETS, the re-scorings
+    fresh_sets: dict = field(default_factory=dict)
 
     @property
     def paper_tree(self) -> Tree | None:
@@ -188,6 +194,7 @@ class ExtendedResult:
             "history": self.history,
             "normaliser": self.normaliser.to_dict() if self.normaliser else None,
             "warnings": self.warnings,
+            "fresh_sets": self.fresh_sets,
         }
 
 
@@ -401,19 +408,22 @@ def exact(ranking: list[tuple[Node, float]]) -> bool:
     return any(f == 0.0 and not t.stochastic for t, f in ranking)
 
 
-def fresh_scores(obs, search, sim, channels, trees, scores, norm, window=None) -> np.ndarray:
-    """The trees' scores on ``NOISE_SETS`` fresh seed sets (new heading streams, draws of
-    unknown headings and start noise) with the search's normaliser: (NOISE_SETS, trees).
-    A tree whose runs nothing random changes keeps its search score ``scores``."""
-    out = np.tile(np.asarray(scores, dtype=float), (NOISE_SETS, 1))
-    for k in range(NOISE_SETS):
+def fresh_scores(
+    obs, search, sim, channels, trees, scores, norm, window=None, sets=range(NOISE_SETS)
+) -> np.ndarray:
+    """The trees' scores on the fresh seed sets ``sets`` (new heading streams, draws of
+    unknown headings and start noise; set k is seeded ``search.seed + 1 + k``) with the
+    search's normaliser: (len(sets), trees). A tree whose runs nothing random changes
+    keeps its search score ``scores``."""
+    out = np.tile(np.asarray(scores, dtype=float), (len(sets), 1))
+    for row, k in enumerate(sets):
         rngs = _streams(search.seed + 1 + k, search.replicates)
         ev = build_ext_evaluator(obs, search, sim, rngs, channels, window)
         ev.norm = norm
         moving = [i for i, t in enumerate(trees) if ev.replicates(t) > 1 or len(ev.heading0) > 1]
         if not moving:
             break
-        out[k, moving] = ev([trees[i] for i in moving])
+        out[row, moving] = ev([trees[i] for i in moving])
     return out
 
 
@@ -450,26 +460,84 @@ def width(extra_bits: int) -> float:
     return float(-ndtri(tail))
 
 
-def choose(ranking, fresh: np.ndarray) -> tuple[int, int, float]:
+def outscores(gap, se, extra_bits):
+    """Whether a rival ``extra_bits`` more complex (negative: simpler) sets a tree aside
+    by scoring ``gap`` better, ``se`` the standard error of that difference: by more than
+    ``width(extra_bits)`` standard errors (with no spread, by anything). The rule of
+    ``choose`` and of the report's rivals (``report.confidence``). Broadcasts."""
+    return np.asarray(gap) > np.vectorize(width, otypes=[float])(extra_bits) * np.asarray(se)
+
+
+def _pair_stats(scores: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(mean, gap [i, j] = mean_i - mean_j, se [i, j] of that gap, each tree's own
+    spread over its own sets) of per-candidate fresh scores."""
+    mean = np.array([s.mean() for s in scores])
+    var_n = np.array([s.var(ddof=1) / len(s) for s in scores])
+    return mean, mean[:, None] - mean[None, :], np.sqrt(var_n[:, None] + var_n[None, :])
+
+
+def _open_pairs(state: np.ndarray, size: np.ndarray, mean: np.ndarray) -> np.ndarray:
+    """The undecided pairs [i, j] on which the answer can still turn: i not set aside,
+    and no more complex than the simplest tree (then the lower mean) whose every pair
+    is decided and none sets it aside (no tree more complex than it can be the answer)."""
+    aside = (state == 1).any(axis=1)
+    limit = np.inf
+    for i in sorted(range(len(size)), key=lambda i: (size[i], mean[i])):
+        if not aside[i] and not (state[i] == 0).any():
+            limit = size[i]
+            break
+    rows = ~aside & (size <= limit)
+    return (state == 0) & rows[:, None]
+
+
+def choose(ranking, fresh, more=None) -> tuple[int, int, float]:
     """(reference, answer, noise): the reference is the candidate whose mean fresh score
     is lowest (fresh seeds, so free of the search's winner's curse), the noise the
     standard deviation of its fresh scores, the answer the simplest candidate (then the
-    better mean) that no candidate beats by more than ``width(extra bits)`` standard
-    errors of the difference of the two means (each tree's own spread over the sets;
-    the sets are common to all candidates, but their correlation is not relied on): a
-    more complex tree must buy each extra bit. A pair whose runs nothing random changes
-    has no spread: the simpler tree must then score as well. ``ranking``: the
-    candidates, (tree, search score); fresh (sets, candidates)."""
-    mean = fresh.mean(axis=0)
-    var = fresh.var(axis=0, ddof=1)
-    ref = int(np.argmin(mean))
-    noise = float(np.sqrt(var[ref]))
+    better mean) that no candidate sets aside (``outscores``: by more than ``width(extra
+    bits)`` standard errors of the difference of the two means, each tree's own spread
+    over its sets; the sets are common to all candidates, but their correlation is not
+    relied on): a more complex tree must buy each extra bit. A pair whose runs nothing
+    random changes has no spread: the simpler tree must then score as well.
+
+    ``ranking``: the candidates, (tree, search score); fresh (sets, candidates). With
+    ``more`` the choice is sequential (``FRESH_LOOKS``): a pair is decided at the first
+    look where the rival sets the tree aside, or where the gap lies within
+    ``width * sqrt(n / last look)`` standard errors (had the gap seen after n sets been
+    the true one, the last look would not set the tree aside on average); the pairs
+    still undecided on which the answer can turn (``_open_pairs``) get their trees
+    ``more(indices, first set, end set)`` -> (sets, indices) more fresh scores, and at
+    the last look (at once without ``more``) a pair not set aside is kept."""
+    fresh = np.asarray(fresh, dtype=float)
+    scores = [fresh[:, i] for i in range(fresh.shape[1])]
     size = np.array([complexity(t) for t, _ in ranking])
-    se = np.sqrt((var[:, None] + var[None, :]) / len(fresh))  # [i, j]
-    widths = {d: width(d) for d in set((size[None, :] - size[:, None]).ravel().tolist())}
-    limit = np.vectorize(widths.get)(size[None, :] - size[:, None]) * se
-    beaten = (mean[:, None] - mean[None, :] > limit).any(axis=1)
-    fits = [(size[i], mean[i], i) for i in range(len(ranking)) if not beaten[i]]
+    bits = size[None, :] - size[:, None]  # [i, j]: how much more complex the rival j is
+    limit = np.vectorize(width, otypes=[float])(bits)
+    state = np.zeros((len(scores), len(scores)), dtype=int)  # 1 aside, -1 kept, 0 open
+    np.fill_diagonal(state, -1)
+    looks = [n for n in FRESH_LOOKS if n > len(fresh)] if more is not None else []
+    last = looks[-1] if looks else len(fresh)
+    while True:
+        mean, gap, se = _pair_stats(scores)
+        count = np.array([len(s) for s in scores])
+        seen = np.minimum(count[:, None], count[None, :])
+        open_ = state == 0
+        state[open_ & outscores(gap, se, bits)] = 1
+        kept = gap <= limit * se * np.sqrt(seen / last) if looks else np.ones_like(open_)
+        state[(state == 0) & kept] = -1
+        pairs = _open_pairs(state, size, mean)
+        if not pairs.any():
+            break
+        trees = np.flatnonzero(pairs.any(axis=0) | pairs.any(axis=1))
+        start, stop = len(scores[trees[0]]), looks.pop(0)
+        extra = more(trees.tolist(), start, stop)
+        for col, i in enumerate(trees):
+            scores[i] = np.concatenate([scores[i], extra[:, col]])
+    mean = np.array([s.mean() for s in scores])
+    ref = int(np.argmin(mean))
+    noise = float(scores[ref].std(ddof=1))
+    aside = (state == 1).any(axis=1)
+    fits = [(size[i], mean[i], i) for i in range(len(ranking)) if not aside[i]]
     return ref, min(fits)[2], noise
 
 
@@ -520,8 +588,19 @@ def extract_extended(
         obs, search, sim, channels, [t for t, _ in pool], [f for _, f in pool], evaluator.norm,
         window,
     )  # fmt: skip
-    _, answer, noise = choose(pool, fresh)
+    rescored: list[dict] = []
+
+    def more(which: list[int], first: int, end: int) -> np.ndarray:
+        rescored.append({"sets": [first, end], "trees": len(which)})
+        return fresh_scores(
+            obs, search, sim, channels, [pool[i][0] for i in which],
+            [pool[i][1] for i in which], evaluator.norm, window, range(first, end),
+        )  # fmt: skip
+
+    first_look = pool[choose(pool, fresh)[1]][0].text
+    _, answer, noise = choose(pool, fresh, more)
     tree, fit = pool[answer]
+    fresh_sets = {"candidates": len(pool), "answer_at_first_look": first_look}
     return ExtendedResult(
         tree=tree,
         fitness=fit,
@@ -541,6 +620,7 @@ def extract_extended(
         normaliser=evaluator.norm,
         warnings=warnings,
         window=window,
+        fresh_sets=fresh_sets | {"rescored": rescored},
     )
 
 
