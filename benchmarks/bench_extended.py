@@ -149,6 +149,7 @@ def run_targets(args) -> int:
             "seed_noise": res.noise,
             "seconds": seconds[-1],
             "cpu_seconds": cpu[-1],
+            "fresh_sets": res.fresh_sets,  # the sequential choice's re-scorings
         }
         print(json.dumps(line), flush=True)
         lines.append(json.dumps(line) + "\n")

@@ -591,11 +591,14 @@ def extract_extended(
     rescored: list[dict] = []
 
     def more(which: list[int], first: int, end: int) -> np.ndarray:
-        rescored.append({"sets": [first, end], "trees": len(which)})
-        return fresh_scores(
+        cpu = time.process_time()
+        out = fresh_scores(
             obs, search, sim, channels, [pool[i][0] for i in which],
             [pool[i][1] for i in which], evaluator.norm, window, range(first, end),
         )  # fmt: skip
+        cpu = time.process_time() - cpu
+        rescored.append({"sets": [first, end], "trees": len(which), "cpu_seconds": cpu})
+        return out
 
     first_look = pool[choose(pool, fresh)[1]][0].text
     _, answer, noise = choose(pool, fresh, more)
