@@ -166,7 +166,8 @@ def _sequential(gaps: list[float], later_gap=None):
     """choose() on the pyvicsek pair: `sequence(alignment[4], noise[60])` (8) against
     `sequence(keep_heading, noise[15])` (5, three bits fewer), and a far worse
     deterministic `sequence(NE)`; the simpler tree is gaps[0] worse on the first 4 sets
-    and later_gap (default the same) on every later 4. Returns (answer, calls)."""
+    and later_gap (default the same) on every later 4. Returns (answer, calls, the
+    answer of the first 4 sets alone)."""
     ranking = [
         (parse_node("sequence(alignment[4], noise[60])"), 1.0),
         (parse_node("sequence(keep_heading, noise[15])"), 1.1),
@@ -188,21 +189,18 @@ def test_undecided_pairs_get_more_fresh_sets():
     w = width(3)  # 2.765: P(Z > w) = P(Z > 2) / 8
     assert w == pytest.approx(2.7653, abs=1e-4)
     se4 = np.sqrt(2 * 0.01 / 4)  # 0.0707
-    # 0.15 = 2.12 se: short of width(3) (kept on 4 sets), beyond width(3) / 2 = 1.38
-    # (undecided): 4 more sets for the pair alone (not the far worse third tree), then
-    # se = sqrt(2 x (0.06 / 7) / 8) = 0.0463, 3.24 se: the three bits are bought
+    # 0.15 = 2.12 se: short of width(3) (kept on 4 sets alone), but the simpler tree
+    # is worse on the means (undecided): 12 more sets for the pair alone (not the far
+    # worse third tree), then se = sqrt(2 x (0.12 / 15) / 16) = 0.0316, 4.74 se: aside
     answer, calls, first = _sequential([0.15])
     assert 0.15 / se4 == pytest.approx(2.121, abs=1e-3) and first == 1
-    assert calls == [([0, 1], 4, 8)] and answer == 0
-    # 0.11 = 1.56 se (undecided), then 2.38 se on 8 sets, beyond w / sqrt(2) = 1.96:
-    # undecided again; on 16, se = sqrt(2 x (0.12 / 15) / 16) = 0.0316, 3.48 se: aside
-    answer, calls, first = _sequential([0.11])
-    assert calls == [([0, 1], 4, 8), ([0, 1], 8, 16)] and (answer, first) == (0, 1)
-    # the same start, but the later sets show no gap: the simpler tree is kept
+    assert calls == [([0, 1], 4, 16)] and answer == 0
+    # the same start, but the later sets show no gap: 0.0275 better on 16 sets, with
+    # se = sqrt((0.01042 + 0.008) / 16) = 0.0339, 0.81 se: the simpler tree is kept
     answer, calls, _ = _sequential([0.11], later_gap=0.0)
-    assert answer == 1 and len(calls) == 1  # 0.055 = 1.08 se on 8 sets: decided, kept
+    assert answer == 1 and calls == [([0, 1], 4, 16)]
     # clear on 4 sets either way: decided as before, nothing re-scored
-    for gap, expected in ((0.09, 1), (0.25, 0)):  # 1.27 se (< 1.38), 3.54 se (> 2.77)
+    for gap, expected in ((-0.05, 1), (0.25, 0)):  # no worse; 3.54 se (> 2.77)
         answer, calls, first = _sequential([gap])
         assert calls == [] and answer == first == expected
 

@@ -65,7 +65,7 @@ SMALL = 4  # the polish also starts from the best tree of each size (nodes + par
 RESCORED = 10  # best trees re-scored on fresh seed sets before the answer is chosen
 # the looks of the sequential choice (seed sets): the pairs still undecided after
 # NOISE_SETS get their trees re-scored on sets up to the next look
-FRESH_LOOKS = (NOISE_SETS, 8, 16)
+FRESH_LOOKS = (NOISE_SETS, 16)
 # the leaves that read an agent's heading or last step (all the others read positions)
 HEADING_READERS = ("alignment", "keep_heading", "limit_turn", "inertia", "misaligned")
 WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
@@ -502,28 +502,23 @@ def choose(ranking, fresh, more=None) -> tuple[int, int, float]:
 
     ``ranking``: the candidates, (tree, search score); fresh (sets, candidates). With
     ``more`` the choice is sequential (``FRESH_LOOKS``): a pair is decided at the first
-    look where the rival sets the tree aside, or where the gap lies within
-    ``width * sqrt(n / last look)`` standard errors (had the gap seen after n sets been
-    the true one, the last look would not set the tree aside on average); the pairs
-    still undecided on which the answer can turn (``_open_pairs``) get their trees
-    ``more(indices, first set, end set)`` -> (sets, indices) more fresh scores, and at
-    the last look (at once without ``more``) a pair not set aside is kept."""
+    look where the rival sets the tree aside, or where the tree scores no worse than
+    the rival on the means (the rival has nothing to buy); the pairs still undecided on
+    which the answer can turn (``_open_pairs``) get their trees ``more(indices, first
+    set, end set)`` -> (sets, indices) more fresh scores, and at the last look (at once
+    without ``more``) a pair not set aside is kept."""
     fresh = np.asarray(fresh, dtype=float)
     scores = [fresh[:, i] for i in range(fresh.shape[1])]
     size = np.array([complexity(t) for t, _ in ranking])
     bits = size[None, :] - size[:, None]  # [i, j]: how much more complex the rival j is
-    limit = np.vectorize(width, otypes=[float])(bits)
     state = np.zeros((len(scores), len(scores)), dtype=int)  # 1 aside, -1 kept, 0 open
     np.fill_diagonal(state, -1)
     looks = [n for n in FRESH_LOOKS if n > len(fresh)] if more is not None else []
-    last = looks[-1] if looks else len(fresh)
     while True:
         mean, gap, se = _pair_stats(scores)
-        count = np.array([len(s) for s in scores])
-        seen = np.minimum(count[:, None], count[None, :])
         open_ = state == 0
         state[open_ & outscores(gap, se, bits)] = 1
-        kept = gap <= limit * se * np.sqrt(seen / last) if looks else np.ones_like(open_)
+        kept = gap <= 0.0 if looks else np.ones_like(open_)  # no worse: nothing to buy
         state[(state == 0) & kept] = -1
         pairs = _open_pairs(state, size, mean)
         if not pairs.any():
