@@ -177,9 +177,9 @@ class Confidence:
         if self.alternatives[0].complexity is None:
             return rule
         return rule + (
-            "; a tree b bits more complex counts only when it scores better by more than "
-            "width(b) standard errors of the difference of the means (2 shared among the "
-            "2^b trees b bits can name: 2.28 at 1), the search's rule"
+            "; a more complex tree (b bits more) counts only when it scores better by more "
+            "than width(b) standard errors of the difference of the means (2 shared among "
+            "the 2^b trees b bits can name: 2.28 at 1), the search's rule"
         )
 
 
