@@ -1,11 +1,14 @@
 """The windows' start states of the extended search's observed protocol: a first window
-from frame 0, inertia's last step as observed, hidden headings drawn once per replicate."""
+from frame 0 (or the first tick scored on its own), inertia's last step as observed,
+hidden headings drawn once per replicate."""
 
 import numpy as np
 
 from swarmrules.config import SearchConfig, SimConfig
 from swarmrules.observation import Trajectory
+from swarmrules.search.evaluator import Evaluator
 from swarmrules.search.extended import (
+    FIRST_DRAWS,
     _windows,
     build_ext_evaluator,
     extended_start,
@@ -116,3 +119,37 @@ def test_last0_none_is_a_full_step_along_the_heading_bit_for_bit():
     assert np.array_equal(full[0], obs.positions)
     half = simulate_nodes([tree], init, h0[None], heads, CFG, h0[None] * 0.5)
     assert not np.array_equal(half[0], obs.positions)
+
+
+def test_the_first_tick_is_scored_on_its_own_under_drawn_hidden_headings():
+    # avoid_walls moves the agents off the walls in tick 0 -> 1 only (planted 13): the
+    # windows from frame 1 see a still swarm, the first tick's own score tells it apart
+    start = random_initial_positions(0, CFG.agents, CFG)
+    start[:2] = [[0.1, 3.0], [5.9, 2.0]]  # two agents at the walls (three more near)
+    tree = canonical(parse_node("sequence(avoid_walls[1])"))
+    heads = np.zeros((1, CFG.ticks, CFG.agents))
+    pos = simulate_nodes([tree], start[None], unit_headings(np.zeros((1, 8))), heads, CFG)[0]
+    assert (pos[1] != pos[0]).any() and (pos[2:] == pos[1]).all()
+    obs = Trajectory(positions=pos, dt=1.0, arena=CFG.arena)
+    search = SearchConfig(seed=0, replicates=3)
+    ev = build_ext_evaluator(obs, search, CFG, _streams(0, 3), ("polarisation", "com_x"), 3)
+    assert ev.starts == [1, 4, 7] and ev.first.starts == [0]
+    assert np.array_equal(ev.first.initial[0, 0], pos[0]) and len(ev.first.heading0) == 48
+    stop, keep = (canonical(parse_node(t)) for t in ("sequence(stop)", "sequence(keep_heading)"))
+    assert ev.first.replicates(tree) == 1 and ev.first.replicates(keep) == FIRST_DRAWS * 3
+    run = simulate_nodes(
+        [tree], ev.first.initial[:1, 0], ev.first.heading0[:1, 0], ev.first.window_headings[:1, 0],
+        CFG, ev.first.last0[:1, 0],
+    )[0]  # fmt: skip
+    assert np.array_equal(run, pos[:2])  # the first tick replayed bit for bit
+    scores = ev([tree, stop, keep])
+    assert scores[0] == 0.0 and scores[1] > 0.0 and scores[2] > 0.0
+    # a tree's score is its windows' plus its first tick's, both under one normaliser
+    windows, _ = Evaluator.scores_and_metrics(ev, [stop, keep])
+    ticks = [ev.first.score_runs(m) for m in ev.first.simulate_metrics([stop, keep])]
+    assert windows[0] == 0.0 and windows[1] > 0.0
+    assert scores[1] == ticks[0] and scores[2] == windows[1] + ticks[1]
+    # with the tracker's headings the first window starts at frame 0: no separate tick
+    told = Trajectory(positions=pos, dt=1.0, arena=CFG.arena, headings=np.zeros((13, 8)))
+    ev = build_ext_evaluator(told, search, CFG, _streams(0, 3), ("polarisation",), 3)
+    assert ev.starts == [0, 1, 4, 7] and ev.first is None

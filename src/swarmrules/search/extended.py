@@ -65,6 +65,10 @@ RESCORED = 10  # best trees re-scored on fresh seed sets before the answer is ch
 # the leaves that read an agent's heading or last step (all the others read positions)
 HEADING_READERS = ("alignment", "keep_heading", "limit_turn", "inertia", "misaligned")
 WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
+# draws of the hidden frame-0 headings per replicate in the first tick's own score: the
+# first tick is the only one they change, so its score is a draw over them; 4 draws
+# (the replicates) left its Monte Carlo error larger than the gaps it must rank
+FIRST_DRAWS = 16
 
 
 class ExtEvaluator(Evaluator):
@@ -75,7 +79,9 @@ class ExtEvaluator(Evaluator):
     heading0 (I, S, N, 2) and last0 (I, S, N, 2) (the last step, inertia's state; None: a
     full step along heading0) the windows' starts (I = 1, or one per replicate),
     headings (k, S, W, N); a run's metrics are its windows' series end to end,
-    (S (W + 1), C); ``starts`` the windows' first frames in the observation."""
+    (S (W + 1), C); ``starts`` the windows' first frames in the observation. ``first``:
+    None, or the first tick's own evaluator (``first_tick``), whose score each tree's
+    score adds, normalised alike."""
 
     def __init__(self, observed, initial, heading0, headings, config, channels, last0=None, **kw):
         super().__init__(observed, initial, headings[:, 0], config, **kw)
@@ -88,6 +94,7 @@ class ExtEvaluator(Evaluator):
         # replicates that differ only in drawn headings (and the last steps along them)
         # move alike under a tree that reads neither
         self.moved_starts = len(initial) > 1 and not (initial == initial[:1]).all()
+        self.first: ExtEvaluator | None = None
 
     def replicates(self, tree: Node) -> int:
         drawn = len(self.initial) > 1 and (self.moved_starts or reads_headings(tree))
@@ -121,11 +128,27 @@ class ExtEvaluator(Evaluator):
         self.runs += len(which)
         return np.split(np.concatenate(out), np.cumsum(counts)[:-1])
 
+    def scores_and_metrics(self, trees: Sequence[Node]) -> tuple[np.ndarray, list[np.ndarray]]:
+        """The trees' scores (the windows' and the first tick's) and the windows'
+        metrics of their runs."""
+        scores, metrics = super().scores_and_metrics(trees)
+        if self.first is not None:
+            self.first.norm = self.norm
+            runs = self.first.runs
+            scores = scores + [self.first.score_runs(m) for m in self.first.simulate_metrics(trees)]
+            self.runs += self.first.runs - runs
+        return scores, metrics
+
     def __call__(self, trees: Sequence[Node]) -> np.ndarray:
         forms = [canonical(t) for t in trees]
         for f in forms:
             self.trees.setdefault(f.canonical, f)
-        return super().__call__(forms)
+        fresh = list({t.canonical: t for t in forms if t.canonical not in self.cache}.values())
+        self.hits += len(forms) - len(fresh)
+        if fresh:
+            scores, _ = self.scores_and_metrics(fresh)
+            self.cache.update(zip((t.canonical for t in fresh), scores.tolist(), strict=True))
+        return np.array([self.cache[t.canonical] for t in forms])
 
     def ranking(self, top: int | None = None) -> list[tuple[Node, float]]:
         items = sorted(self.cache.items(), key=lambda kv: (kv[1], kv[0]))
@@ -308,11 +331,9 @@ def _observation_start(obs, search, sim, rng, runs, window):
     return starts, observed, initial, heading0, last0
 
 
-def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEvaluator:
-    _, init_rng, head_rngs = rngs
-    starts, observed_pos, initial, heading0, last0 = _observation_start(
-        obs, search, sim, init_rng, len(head_rngs), window
-    )
+def _evaluator(observed_pos, initial, heading0, last0, head_rngs, search, sim, channels, runs):
+    """The evaluator of windows that start from (initial, heading0, last0), observed
+    over observed_pos (S, W + 1, N, 2), each replicate's heading streams from head_rngs."""
     windows, ticks = observed_pos.shape[0], observed_pos.shape[1] - 1
     headings = np.stack(
         [
@@ -323,12 +344,45 @@ def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEva
     observed = measure(
         observed_pos, channels, sensing_distance=sim.sensing_distance, period=sim.period
     ).reshape(-1, len(channels))
-    max_runs = check_extraction(obs.frames, obs.agents, search.replicates, 300)
-    ev = ExtEvaluator(
+    return ExtEvaluator(
         observed, initial, heading0, headings, sim, channels, score=search.score,
-        max_runs=max_runs, last0=last0,
+        max_runs=runs, last0=last0,
     )  # fmt: skip
+
+
+def first_tick(obs, search, sim, rng, channels, max_runs) -> ExtEvaluator:
+    """The first tick (frame 0 -> 1) as its own window, which the windows from frame 1
+    leave out: ``FIRST_DRAWS`` draws per replicate of the headings the tracker does not
+    give at frame 0 (``start_headings``), each with its own heading stream and start
+    noise, so a tree that reads them is scored over them (a proper score of its motion
+    under the uniform hidden headings) and one that does not is deterministic there."""
+    draws = FIRST_DRAWS * search.replicates
+    drawn = start_headings(obs, rng, draws)
+    initial, heading0, last0 = extended_start(obs, 0, drawn, sim)  # one row if none drawn
+    if search.start_noise > 0:
+        noise = [r.normal(0, search.start_noise, initial.shape[1:]) for r in rng.spawn(draws)]
+        initial = initial + np.stack(noise)
+        heading0, last0 = (np.repeat(a, draws // len(a), 0) for a in (heading0, last0))
+    starts = (a[:, None] for a in (initial, heading0, last0))
+    return _evaluator(
+        obs.positions[None, :2], *starts, rng.spawn(draws), search, sim, channels, max_runs
+    )
+
+
+def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEvaluator:
+    """The windows' evaluator, and in the observed protocol, where the windows start at
+    frame 1, the first tick's (``first_tick``)."""
+    _, init_rng, head_rngs = rngs
+    starts, observed_pos, initial, heading0, last0 = _observation_start(
+        obs, search, sim, init_rng, len(head_rngs), window
+    )
+    max_runs = check_extraction(obs.frames, obs.agents, search.replicates, 300)
+    ev = _evaluator(
+        observed_pos, initial, heading0, last0, head_rngs, search, sim, channels, max_runs
+    )
     ev.starts = starts
+    if search.protocol != "paper" and starts[0] == 1:
+        ev.first = first_tick(obs, search, sim, init_rng, channels, max_runs)
     return ev
 
 
