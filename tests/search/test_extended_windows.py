@@ -108,7 +108,8 @@ def test_true_tree_replays_every_window_from_frame_1_bit_for_bit():
         hidden, SearchConfig(seed=0), CFG, _streams(0, 3), ("polarisation",), 3
     )
     plain = canonical(parse_node("sequence(alone[2], south_east)"))
-    assert not reads_headings(plain) and ev.replicates(plain) == 1 and ev.replicates(tree) == 3
+    assert not reads_headings(plain) and ev.replicates(plain) == 1 and ev.window_runs(tree) == 3
+    assert ev.replicates(tree) == FIRST_DRAWS * 3  # its first tick: a fresh set rescores it
 
 
 def test_last0_none_is_a_full_step_along_the_heading_bit_for_bit():

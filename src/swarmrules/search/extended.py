@@ -96,12 +96,20 @@ class ExtEvaluator(Evaluator):
         self.moved_starts = len(initial) > 1 and not (initial == initial[:1]).all()
         self.first: ExtEvaluator | None = None
 
-    def replicates(self, tree: Node) -> int:
+    def window_runs(self, tree: Node) -> int:
+        """Runs of ``tree`` over the windows: one if nothing random differs in them."""
         drawn = len(self.initial) > 1 and (self.moved_starts or reads_headings(tree))
         return len(self.window_headings) if tree.stochastic or drawn else 1
 
+    def replicates(self, tree: Node) -> int:
+        """Runs ``tree`` needs (the most of the windows' and the first tick's): one if
+        nothing random differs between them, so a fresh seed set cannot change its
+        score."""
+        first = 1 if self.first is None else self.first.replicates(tree)
+        return max(self.window_runs(tree), first)
+
     def simulate_metrics(self, trees: Sequence[Node]) -> list[np.ndarray]:
-        counts = [self.replicates(t) for t in trees]
+        counts = [self.window_runs(t) for t in trees]
         windows = self.initial.shape[1]
         chunk = max(1, self.max_runs // windows)
         which = np.repeat(np.arange(len(trees)), counts)  # each run's tree
@@ -350,13 +358,13 @@ def _evaluator(observed_pos, initial, heading0, last0, head_rngs, search, sim, c
     )  # fmt: skip
 
 
-def first_tick(obs, search, sim, rng, channels, max_runs) -> ExtEvaluator:
+def first_tick(obs, search, sim, rng, channels, max_runs, replicates) -> ExtEvaluator:
     """The first tick (frame 0 -> 1) as its own window, which the windows from frame 1
     leave out: ``FIRST_DRAWS`` draws per replicate of the headings the tracker does not
     give at frame 0 (``start_headings``), each with its own heading stream and start
     noise, so a tree that reads them is scored over them (a proper score of its motion
     under the uniform hidden headings) and one that does not is deterministic there."""
-    draws = FIRST_DRAWS * search.replicates
+    draws = FIRST_DRAWS * replicates
     drawn = start_headings(obs, rng, draws)
     initial, heading0, last0 = extended_start(obs, 0, drawn, sim)  # one row if none drawn
     if search.start_noise > 0:
@@ -382,7 +390,7 @@ def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEva
     )
     ev.starts = starts
     if search.protocol != "paper" and starts[0] == 1:
-        ev.first = first_tick(obs, search, sim, init_rng, channels, max_runs)
+        ev.first = first_tick(obs, search, sim, init_rng, channels, max_runs, len(head_rngs))
     return ev
 
 
