@@ -69,6 +69,10 @@ WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
 # first tick is the only one they change, so its score is a draw over them; 4 draws
 # (the replicates) left its Monte Carlo error larger than the gaps it must rank
 FIRST_DRAWS = 16
+# the first tick's channel: how fast the agents move, which for most leaves the hidden
+# headings do not change (they turn which way, not how far); scored on every channel,
+# trees that differ from the truth only in tick 0 -> 1 fit its one draw of the headings
+FIRST_CHANNEL = "mean_speed"
 
 
 class ExtEvaluator(Evaluator):
@@ -141,7 +145,8 @@ class ExtEvaluator(Evaluator):
         metrics of their runs."""
         scores, metrics = super().scores_and_metrics(trees)
         if self.first is not None:
-            self.first.norm = self.norm
+            at = self.channels.index(FIRST_CHANNEL)
+            self.first.norm = Normaliser(self.norm.lo[at : at + 1], self.norm.scale[at : at + 1])
             runs = self.first.runs
             scores = scores + [self.first.score_runs(m) for m in self.first.simulate_metrics(trees)]
             self.runs += self.first.runs - runs
@@ -358,12 +363,13 @@ def _evaluator(observed_pos, initial, heading0, last0, head_rngs, search, sim, c
     )  # fmt: skip
 
 
-def first_tick(obs, search, sim, rng, channels, max_runs, replicates) -> ExtEvaluator:
-    """The first tick (frame 0 -> 1) as its own window, which the windows from frame 1
-    leave out: ``FIRST_DRAWS`` draws per replicate of the headings the tracker does not
-    give at frame 0 (``start_headings``), each with its own heading stream and start
-    noise, so a tree that reads them is scored over them (a proper score of its motion
-    under the uniform hidden headings) and one that does not is deterministic there."""
+def first_tick(obs, search, sim, rng, max_runs, replicates) -> ExtEvaluator:
+    """The first tick (frame 0 -> 1) as its own window on ``FIRST_CHANNEL``, which the
+    windows from frame 1 leave out: ``FIRST_DRAWS`` draws per replicate of the headings
+    the tracker does not give at frame 0 (``start_headings``), each with its own heading
+    stream and start noise, so a tree that reads them is scored over them (a proper
+    score of its speed under the uniform hidden headings) and one that does not is
+    deterministic there."""
     draws = FIRST_DRAWS * replicates
     drawn = start_headings(obs, rng, draws)
     initial, heading0, last0 = extended_start(obs, 0, drawn, sim)  # one row if none drawn
@@ -373,13 +379,19 @@ def first_tick(obs, search, sim, rng, channels, max_runs, replicates) -> ExtEval
         heading0, last0 = (np.repeat(a, draws // len(a), 0) for a in (heading0, last0))
     starts = (a[:, None] for a in (initial, heading0, last0))
     return _evaluator(
-        obs.positions[None, :2], *starts, rng.spawn(draws), search, sim, channels, max_runs
+        obs.positions[None, :2],
+        *starts,
+        rng.spawn(draws),
+        search,
+        sim,
+        (FIRST_CHANNEL,),
+        max_runs,
     )
 
 
 def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEvaluator:
     """The windows' evaluator, and in the observed protocol, where the windows start at
-    frame 1, the first tick's (``first_tick``)."""
+    frame 1, the first tick's (``first_tick``; when the windows score its channel)."""
     _, init_rng, head_rngs = rngs
     starts, observed_pos, initial, heading0, last0 = _observation_start(
         obs, search, sim, init_rng, len(head_rngs), window
@@ -389,8 +401,8 @@ def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEva
         observed_pos, initial, heading0, last0, head_rngs, search, sim, channels, max_runs
     )
     ev.starts = starts
-    if search.protocol != "paper" and starts[0] == 1:
-        ev.first = first_tick(obs, search, sim, init_rng, channels, max_runs, len(head_rngs))
+    if search.protocol != "paper" and starts[0] == 1 and FIRST_CHANNEL in channels:
+        ev.first = first_tick(obs, search, sim, init_rng, max_runs, len(head_rngs))
     return ev
 
 
