@@ -133,7 +133,7 @@ def test_the_first_tick_is_scored_on_its_own_under_drawn_hidden_headings():
     assert (pos[1] != pos[0]).any() and (pos[2:] == pos[1]).all()
     obs = Trajectory(positions=pos, dt=1.0, arena=CFG.arena)
     search = SearchConfig(seed=0, replicates=3)
-    ev = build_ext_evaluator(obs, search, CFG, _streams(0, 3), ("polarisation", "mean_speed"), 3)
+    ev = build_ext_evaluator(obs, search, CFG, _streams(0, 3), ("polarisation", "com_x"), 3)
     assert ev.starts == [1, 4, 7] and ev.first.starts == [0]
     assert np.array_equal(ev.first.initial[0, 0], pos[0]) and len(ev.first.heading0) == 48
     stop, keep = (canonical(parse_node(t)) for t in ("sequence(stop)", "sequence(keep_heading)"))

@@ -18,7 +18,7 @@ from scipy.special import ndtr, ndtri  # the normal tails; scipy.stats takes a s
 from swarmrules.config import SearchConfig, SimConfig, config_dict
 from swarmrules.errors import InputError
 from swarmrules.fitness import Normaliser
-from swarmrules.metrics.motion import check_channels, measure
+from swarmrules.metrics.motion import STILL, check_channels, measure
 from swarmrules.observation import Trajectory
 from swarmrules.search.evaluator import Evaluator
 from swarmrules.search.extract import _streams, candidate_config, prepare_observation
@@ -69,10 +69,10 @@ WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
 # first tick is the only one they change, so its score is a draw over them; 4 draws
 # (the replicates) left its Monte Carlo error larger than the gaps it must rank
 FIRST_DRAWS = 16
-# the first tick's channel: how fast the agents move, which for most leaves the hidden
-# headings do not change (they turn which way, not how far); scored on every channel,
-# trees that differ from the truth only in tick 0 -> 1 fit its one draw of the headings
-FIRST_CHANNEL = "mean_speed"
+# the first tick is scored on which agents move in it, which the hidden headings do not
+# change for most leaves (they turn which way an agent moves, not whether): on every
+# channel, or on the mean speed, trees that differ from the truth only in tick 0 -> 1
+# fit its one draw of the headings (planted 24, 36; 19)
 
 
 class ExtEvaluator(Evaluator):
@@ -133,9 +133,7 @@ class ExtEvaluator(Evaluator):
                 self.config,
                 None if last0 is None else last0.reshape(-1, *last0.shape[2:]),
             )
-            m = measure(
-                pos, self.channels, sensing_distance=self.metric_sensing, period=self.config.period
-            )
+            m = self.measure(pos)
             out.append(m.reshape(len(r), -1, m.shape[-1]))
         self.runs += len(which)
         return np.split(np.concatenate(out), np.cumsum(counts)[:-1])
@@ -145,12 +143,16 @@ class ExtEvaluator(Evaluator):
         metrics of their runs."""
         scores, metrics = super().scores_and_metrics(trees)
         if self.first is not None:
-            at = self.channels.index(FIRST_CHANNEL)
-            self.first.norm = Normaliser(self.norm.lo[at : at + 1], self.norm.scale[at : at + 1])
             runs = self.first.runs
             scores = scores + [self.first.score_runs(m) for m in self.first.simulate_metrics(trees)]
             self.runs += self.first.runs - runs
         return scores, metrics
+
+    def measure(self, pos: np.ndarray) -> np.ndarray:
+        """The windows' metrics (runs, W + 1, C) of their positions (runs, W + 1, N, 2)."""
+        return measure(
+            pos, self.channels, sensing_distance=self.metric_sensing, period=self.config.period
+        )
 
     def __call__(self, trees: Sequence[Node]) -> np.ndarray:
         forms = [canonical(t) for t in trees]
@@ -363,13 +365,27 @@ def _evaluator(observed_pos, initial, heading0, last0, head_rngs, search, sim, c
     )  # fmt: skip
 
 
-def first_tick(obs, search, sim, rng, max_runs, replicates) -> ExtEvaluator:
-    """The first tick (frame 0 -> 1) as its own window on ``FIRST_CHANNEL``, which the
-    windows from frame 1 leave out: ``FIRST_DRAWS`` draws per replicate of the headings
-    the tracker does not give at frame 0 (``start_headings``), each with its own heading
+class FirstTick(ExtEvaluator):
+    """The first tick's evaluator: its metrics are which agents move (1) or not (0) in
+    it, (runs, 1, N), unnormalised."""
+
+    def measure(self, pos: np.ndarray) -> np.ndarray:
+        return moved(pos)
+
+
+def moved(pos: np.ndarray) -> np.ndarray:
+    """(runs, 1, N): 1.0 where an agent's first step (pos (runs, 2, N, 2)) is long
+    enough to set a heading, else 0.0."""
+    step = np.linalg.norm(pos[:, 1] - pos[:, 0], axis=-1)
+    return (step > STILL).astype(np.float64)[:, None]
+
+
+def first_tick(obs, search, sim, rng, max_runs, replicates) -> FirstTick:
+    """The first tick (frame 0 -> 1), which the windows from frame 1 leave out, scored on
+    which agents move in it: ``FIRST_DRAWS`` draws per replicate of the headings the
+    tracker does not give at frame 0 (``start_headings``), each with its own heading
     stream and start noise, so a tree that reads them is scored over them (a proper
-    score of its speed under the uniform hidden headings) and one that does not is
-    deterministic there."""
+    score under the uniform hidden headings) and one that does not is deterministic."""
     draws = FIRST_DRAWS * replicates
     drawn = start_headings(obs, rng, draws)
     initial, heading0, last0 = extended_start(obs, 0, drawn, sim)  # one row if none drawn
@@ -377,21 +393,19 @@ def first_tick(obs, search, sim, rng, max_runs, replicates) -> ExtEvaluator:
         noise = [r.normal(0, search.start_noise, initial.shape[1:]) for r in rng.spawn(draws)]
         initial = initial + np.stack(noise)
         heading0, last0 = (np.repeat(a, draws // len(a), 0) for a in (heading0, last0))
-    starts = (a[:, None] for a in (initial, heading0, last0))
-    return _evaluator(
-        obs.positions[None, :2],
-        *starts,
-        rng.spawn(draws),
-        search,
-        sim,
-        (FIRST_CHANNEL,),
-        max_runs,
-    )
+    headings = np.stack([draw_headings(r, 1, sim.agents)[None] for r in rng.spawn(draws)])
+    ev = FirstTick(
+        moved(obs.positions[None, :2])[0], initial[:, None], heading0[:, None], headings, sim,
+        (), score=search.score, max_runs=max_runs, last0=last0[:, None],
+    )  # fmt: skip
+    ev.norm = Normaliser(np.zeros(obs.agents), np.ones(obs.agents))
+    ev.starts = [0]
+    return ev
 
 
 def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEvaluator:
     """The windows' evaluator, and in the observed protocol, where the windows start at
-    frame 1, the first tick's (``first_tick``; when the windows score its channel)."""
+    frame 1, the first tick's (``first_tick``)."""
     _, init_rng, head_rngs = rngs
     starts, observed_pos, initial, heading0, last0 = _observation_start(
         obs, search, sim, init_rng, len(head_rngs), window
@@ -401,7 +415,7 @@ def build_ext_evaluator(obs, search, sim, rngs, channels, window=None) -> ExtEva
         observed_pos, initial, heading0, last0, head_rngs, search, sim, channels, max_runs
     )
     ev.starts = starts
-    if search.protocol != "paper" and starts[0] == 1 and FIRST_CHANNEL in channels:
+    if search.protocol != "paper" and starts[0] == 1:
         ev.first = first_tick(obs, search, sim, init_rng, max_runs, len(head_rngs))
     return ev
 
