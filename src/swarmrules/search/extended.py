@@ -69,10 +69,11 @@ WINDOW = 3  # ticks per window of the observed protocol (multiple shooting)
 # first tick is the only one they change, so its score is a draw over them; 4 draws
 # (the replicates) left its Monte Carlo error larger than the gaps it must rank
 FIRST_DRAWS = 16
-# the first tick is scored on which agents move in it, which the hidden headings do not
-# change for most leaves (they turn which way an agent moves, not whether): on every
-# channel, or on the mean speed, trees that differ from the truth only in tick 0 -> 1
-# fit its one draw of the headings (planted 24, 36; 19)
+# the first tick is scored on the share of agents that move in it, which the hidden
+# headings do not change for most leaves (they turn which way an agent moves, not
+# whether): on every channel, or on the mean speed, trees that differ from the truth
+# only in tick 0 -> 1 fit its one draw of the headings (planted 24, 36; 19), and on
+# which agents move a truth whose conditions read them pays 1 per agent (47)
 
 
 class ExtEvaluator(Evaluator):
@@ -366,23 +367,23 @@ def _evaluator(observed_pos, initial, heading0, last0, head_rngs, search, sim, c
 
 
 class FirstTick(ExtEvaluator):
-    """The first tick's evaluator: its metrics are which agents move (1) or not (0) in
-    it, (runs, 1, N), unnormalised."""
+    """The first tick's evaluator: its metric is the share of agents that move in it,
+    (runs, 1, 1), unnormalised (a share is already on the normalised channels' scale)."""
 
     def measure(self, pos: np.ndarray) -> np.ndarray:
         return moved(pos)
 
 
 def moved(pos: np.ndarray) -> np.ndarray:
-    """(runs, 1, N): 1.0 where an agent's first step (pos (runs, 2, N, 2)) is long
-    enough to set a heading, else 0.0."""
+    """(runs, 1, 1): the share of agents whose first step (pos (runs, 2, N, 2)) is long
+    enough to set a heading."""
     step = np.linalg.norm(pos[:, 1] - pos[:, 0], axis=-1)
-    return (step > STILL).astype(np.float64)[:, None]
+    return (step > STILL).mean(axis=-1)[:, None, None]
 
 
 def first_tick(obs, search, sim, rng, max_runs, replicates) -> FirstTick:
     """The first tick (frame 0 -> 1), which the windows from frame 1 leave out, scored on
-    which agents move in it: ``FIRST_DRAWS`` draws per replicate of the headings the
+    the share of agents that move in it: ``FIRST_DRAWS`` draws per replicate of the headings the
     tracker does not give at frame 0 (``start_headings``), each with its own heading
     stream and start noise, so a tree that reads them is scored over them (a proper
     score under the uniform hidden headings) and one that does not is deterministic."""
@@ -398,7 +399,7 @@ def first_tick(obs, search, sim, rng, max_runs, replicates) -> FirstTick:
         moved(obs.positions[None, :2])[0], initial[:, None], heading0[:, None], headings, sim,
         (), score=search.score, max_runs=max_runs, last0=last0[:, None],
     )  # fmt: skip
-    ev.norm = Normaliser(np.zeros(obs.agents), np.ones(obs.agents))
+    ev.norm = Normaliser(np.zeros(1), np.ones(1))
     ev.starts = [0]
     return ev
 
