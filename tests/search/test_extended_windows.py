@@ -126,7 +126,7 @@ def test_the_first_tick_is_scored_on_its_own_under_drawn_hidden_headings():
     # avoid_walls moves the agents off the walls in tick 0 -> 1 only (planted 13): the
     # windows from frame 1 see a still swarm, the first tick's own score tells it apart
     start = random_initial_positions(0, CFG.agents, CFG)
-    start[:2] = [[0.1, 3.0], [5.9, 2.0]]  # two agents at the walls (three more near)
+    start[:2] = [[0.5, 3.0], [5.5, 2.0]]  # two agents near the walls (three more)
     tree = canonical(parse_node("sequence(avoid_walls[1])"))
     heads = np.zeros((1, CFG.ticks, CFG.agents))
     pos = simulate_nodes([tree], start[None], unit_headings(np.zeros((1, 8))), heads, CFG)[0]
@@ -150,6 +150,7 @@ def test_the_first_tick_is_scored_on_its_own_under_drawn_hidden_headings():
     ticks = [ev.first.score_runs(m) for m in ev.first.simulate_metrics([stop, keep])]
     assert windows[0] == 0.0 and windows[1] > 0.0
     assert scores[1] == ticks[0] and scores[2] == windows[1] + ticks[1]
+    assert scores[1] == 5 / 8  # stop: no agent moves, 5 of the 8 did (the share's distance)
     # with the tracker's headings the first window starts at frame 0: no separate tick
     told = Trajectory(positions=pos, dt=1.0, arena=CFG.arena, headings=np.zeros((13, 8)))
     ev = build_ext_evaluator(told, search, CFG, _streams(0, 3), ("polarisation",), 3)
