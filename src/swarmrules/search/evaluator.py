@@ -131,11 +131,8 @@ class Evaluator:
         fresh = list({t.canonical: t for t in trees if t.canonical not in self.cache}.values())
         self.hits += len(trees) - len(fresh)
         if fresh:
-            metrics = self.simulate_metrics(fresh)
-            if self.norm is None:
-                self.norm = Normaliser.fit(np.concatenate(metrics))
-            for tree, runs in zip(fresh, metrics, strict=True):
-                self.cache[tree.canonical] = self._score(runs)
+            scores, _ = self.scores_and_metrics(fresh)
+            self.cache.update(zip((t.canonical for t in fresh), scores.tolist(), strict=True))
         return np.array([self.cache[t.canonical] for t in trees])
 
     def ranking(self, top: int | None = None) -> list[tuple[Tree, float]]:

@@ -163,12 +163,7 @@ class ExtEvaluator(Evaluator):
         forms = [canonical(t) for t in trees]
         for f in forms:
             self.trees.setdefault(f.canonical, f)
-        fresh = list({t.canonical: t for t in forms if t.canonical not in self.cache}.values())
-        self.hits += len(forms) - len(fresh)
-        if fresh:
-            scores, _ = self.scores_and_metrics(fresh)
-            self.cache.update(zip((t.canonical for t in fresh), scores.tolist(), strict=True))
-        return np.array([self.cache[t.canonical] for t in forms])
+        return super().__call__(forms)
 
     def ranking(self, top: int | None = None) -> list[tuple[Node, float]]:
         items = sorted(self.cache.items(), key=lambda kv: (kv[1], kv[0]))
