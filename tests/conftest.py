@@ -91,3 +91,72 @@ def small_obs(tmp_path, cli):
     code, _, err = cli("simulate", "A NE R", "--agents", 10, "--ticks", 30, "-o", path)
     assert code == 0, err
     return path
+
+
+# --- warming numba's cache, one chain of kernels per worker --------------------------
+# With an empty cache (CI's fresh clone) compiling the kernels is most of the suite, and
+# a worker that needs a kernel the other is compiling waits for it (the lock above): the
+# two workers then compile one after the other. Each worker therefore first compiles
+# its share of the independent chains (each the product's own call, so the signatures
+# the tests use), the dearest first, so that both compile from the start.
+
+
+def _paper(boundary: str, agents: int = 5) -> None:
+    import numpy as np
+
+    from swarmrules.config import SimConfig
+    from swarmrules.simulation import random_initial_positions, simulate
+    from swarmrules.trees import encode_batch, parse_tree
+
+    cfg = SimConfig(agents=agents, boundary=boundary)
+    rng = np.random.default_rng(0)
+    init = random_initial_positions(rng, agents, cfg)[None]
+    simulate(encode_batch([parse_tree("A R")]), init, rng.random((1, 2, agents)) * 6.28, cfg)
+
+
+def _extended(boundary: str) -> None:
+    import numpy as np
+
+    from swarmrules.config import SimConfig
+    from swarmrules.simulation import random_initial_positions
+    from swarmrules.simulation.extended import simulate_nodes, unit_headings
+    from swarmrules.trees.extended import parse_node
+
+    cfg = SimConfig(agents=5, boundary=boundary)
+    rng = np.random.default_rng(0)
+    init = random_initial_positions(rng, 5, cfg)[None]
+    heads = unit_headings(rng.random((1, 5)) * 6.28)
+    tree = parse_node("fallback(misaligned[45,2], sequence(alignment[2], random))")
+    simulate_nodes([tree], init, heads, rng.random((1, 2, 5)) * 6.28, cfg)
+
+
+def _metrics(boundary: str) -> None:
+    import numpy as np
+
+    from swarmrules.config import SimConfig
+    from swarmrules.metrics.motion import ALL_CHANNELS, measure
+
+    cfg = SimConfig(agents=5, boundary=boundary)
+    pos = np.random.default_rng(0).random((1, 3, 5, 2)) * 5
+    measure(pos, ALL_CHANNELS, sensing_distance=cfg.sensing_distance, period=cfg.period)
+
+
+_CHAINS = (  # (worker share, warm-up), dearest first within each share
+    (0, lambda: _paper("periodic")),
+    (0, lambda: _extended("walls")),
+    (0, lambda: _metrics("walls")),
+    (1, lambda: _paper("walls")),
+    (1, lambda: _extended("periodic")),
+    (1, lambda: _metrics("periodic")),
+)
+
+
+def pytest_sessionstart(session) -> None:
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")
+    count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    if not worker.startswith("gw") or count < 2:
+        return
+    index = int(worker[2:])
+    for share, warm in _CHAINS:
+        if share % count == index:
+            warm()
