@@ -108,7 +108,8 @@ def _paper(boundary: str, agents: int = 5) -> None:
     from swarmrules.simulation import random_initial_positions, simulate
     from swarmrules.trees import encode_batch, parse_tree
 
-    cfg = SimConfig(agents=agents, boundary=boundary)
+    side = 8.0 * max(1.0, agents / 20) ** 0.5  # room for a big swarm
+    cfg = SimConfig(agents=agents, boundary=boundary, arena=(side, side))
     rng = np.random.default_rng(0)
     init = random_initial_positions(rng, agents, cfg)[None]
     simulate(encode_batch([parse_tree("A R")]), init, rng.random((1, 2, agents)) * 6.28, cfg)
@@ -130,23 +131,34 @@ def _extended(boundary: str) -> None:
     simulate_nodes([tree], init, heads, rng.random((1, 2, 5)) * 6.28, cfg)
 
 
-def _metrics(boundary: str) -> None:
+def _metrics(boundary: str, agents: int = 5) -> None:
     import numpy as np
 
     from swarmrules.config import SimConfig
     from swarmrules.metrics.motion import ALL_CHANNELS, measure
 
     cfg = SimConfig(agents=5, boundary=boundary)
-    pos = np.random.default_rng(0).random((1, 3, 5, 2)) * 5
+    pos = np.random.default_rng(0).random((1, 3, agents, 2)) * 5
     measure(pos, ALL_CHANNELS, sensing_distance=cfg.sensing_distance, period=cfg.period)
 
 
-_CHAINS = (  # (worker share, warm-up), dearest first within each share
+def _big(boundary: str) -> None:
+    """The cell-list simulator and the metrics' pass frame by frame (big swarms)."""
+    from swarmrules.metrics.kernels import PAIRS_MIN
+    from swarmrules.simulation.kernels import GRID_MIN, GRID_MIN_PERIODIC
+
+    _paper(boundary, GRID_MIN_PERIODIC if boundary == "periodic" else GRID_MIN)
+    _metrics(boundary, PAIRS_MIN)
+
+
+_CHAINS = (  # (worker share, warm-up), the dearest first (about 70 s each, metrics 20)
     (0, lambda: _paper("periodic")),
-    (0, lambda: _extended("walls")),
+    (0, lambda: _big("periodic")),
+    (0, lambda: _extended("periodic")),
     (0, lambda: _metrics("walls")),
+    (1, lambda: _extended("walls")),
+    (1, lambda: _big("walls")),
     (1, lambda: _paper("walls")),
-    (1, lambda: _extended("periodic")),
     (1, lambda: _metrics("periodic")),
 )
 
