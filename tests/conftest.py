@@ -3,6 +3,7 @@ processes at once (pytest-xdist, `make test`)."""
 
 import fcntl
 import os
+import zlib
 
 import pytest
 from numba.core import caching, dispatcher, sigutils
@@ -34,10 +35,10 @@ _COMPILING: set[str] = set()  # the compile locks this process holds
 
 def _compile_each_function_once() -> None:
     """Two xdist workers that need a kernel at the same moment would both compile it.
-    A lock per cached function makes the second wait and then load the first one's
-    cache entry (``Dispatcher.compile`` reads the disk cache before compiling). Locks are
-    taken caller before callee and the kernels do not recurse into each other, so there
-    is no cycle; a function's own nested compiles (another signature) re-enter."""
+    A lock per cached function and signature makes the second wait and then load the
+    first one's cache entry (``Dispatcher.compile`` reads the disk cache before
+    compiling). Locks are taken caller before callee and the kernels do not recurse into
+    each other, so there is no cycle; a lock this process holds re-enters."""
     compile_ = dispatcher.Dispatcher.compile
     if getattr(compile_, "locked", False):
         return
@@ -47,7 +48,10 @@ def _compile_each_function_once() -> None:
         args, _ = sigutils.normalize_signature(sig)
         if path is None or self.overloads.get(tuple(args)) is not None:
             return compile_(self, sig)
-        lock = os.path.join(path, f".{self._cache._cache_file._index_name}.lock")
+        # one lock per signature: two signatures of one function compile side by side
+        # (their index saves are locked above), the same one only once
+        key = zlib.crc32(str(tuple(args)).encode())
+        lock = os.path.join(path, f".{self._cache._cache_file._index_name}.{key:08x}.lock")
         if lock in _COMPILING:
             return compile_(self, sig)
         os.makedirs(path, exist_ok=True)
