@@ -96,6 +96,7 @@ def test_batch_equals_loop_exactly():
 def test_other_dtypes_and_layouts_are_converted():
     pos = random_walks(2, 5, 4, 6)
     expected = compute_metrics(pos)
+    compiled = set(batch_metrics.signatures)  # this worker may hold others (the warm-up)
     np.testing.assert_array_equal(compute_metrics(np.asfortranarray(pos)), expected)
     np.testing.assert_array_equal(compute_metrics(pos.tolist()), expected)
     as_int = np.round(pos * 10).astype(np.int64)
@@ -104,8 +105,8 @@ def test_other_dtypes_and_layouts_are_converted():
     assert out.dtype == np.float64
     read_only = np.broadcast_to(pos[0], pos.shape)
     np.testing.assert_array_equal(compute_metrics(read_only)[1], expected[0])
-    # Everything above went through one compiled signature of the batch kernel.
-    assert len(batch_metrics.signatures) == 1
+    # Everything above went through the batch kernel's signature of the first call.
+    assert set(batch_metrics.signatures) == compiled
 
 
 @pytest.mark.parametrize(
