@@ -155,7 +155,9 @@ def _big(boundary: str) -> None:
     _metrics(boundary, PAIRS_MIN)
 
 
-_CHAINS = (  # (worker share, warm-up), the dearest first (about 70 s each, metrics 20)
+# (worker share, warm-up): with an empty cache the simulators take 50-75 s each, the
+# big-swarm chains 110-150 s, the metrics about 20 s, so each share is about 250-300 s
+_CHAINS = (
     (0, lambda: _paper("periodic")),
     (0, lambda: _big("periodic")),
     (0, lambda: _extended("periodic")),
@@ -168,6 +170,8 @@ _CHAINS = (  # (worker share, warm-up), the dearest first (about 70 s each, metr
 
 
 def pytest_sessionstart(session) -> None:
+    """In xdist workers gw0 and gw1, compile their shares of ``_CHAINS`` (a warm cache
+    loads them in about a second); one process, or further workers, warm nothing."""
     worker = os.environ.get("PYTEST_XDIST_WORKER", "")
     count = int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
     if not worker.startswith("gw") or count < 2:
