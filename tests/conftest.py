@@ -141,7 +141,7 @@ def _metrics(boundary: str, agents: int = 5) -> None:
     from swarmrules.config import SimConfig
     from swarmrules.metrics.motion import ALL_CHANNELS, measure
 
-    cfg = SimConfig(agents=5, boundary=boundary)
+    cfg = SimConfig(boundary=boundary)  # only its sensing distance and period
     pos = np.random.default_rng(0).random((1, 3, agents, 2)) * 5
     measure(pos, ALL_CHANNELS, sensing_distance=cfg.sensing_distance, period=cfg.period)
 
